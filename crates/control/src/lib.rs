@@ -1,0 +1,107 @@
+//! The control side of one support: trajectories with analytic derivatives, the high-order
+//! sliding-mode observer (Levant differentiator, Eq. 7), the RBF neural-network disturbance
+//! observer (Eqs. 9–10, 26), the cooperative backstepping law (Eqs. 12–23), and the PI baseline,
+//! all behind one [`Controller`] trait.
+//!
+//! Pure: a controller steps on (measurement, the previous neighbour's estimate of the previous
+//! tick, time) and returns its command, its estimate and its activity flag. Its state is plain
+//! data (serde) so a process can checkpoint it.
+
+pub mod backstepping;
+pub mod hosmo;
+pub mod nndo;
+pub mod nnoc;
+pub mod pi;
+pub mod sign;
+pub mod trajectory;
+
+use serde::{Deserialize, Serialize};
+
+pub use hosmo::{Hosmo, HosmoForm, HosmoTuning};
+pub use nndo::{Nndo, NndoTuning};
+pub use nnoc::{Nnoc, NnocTuning};
+pub use pi::{Pi, PiTuning};
+pub use trajectory::{Reference, Trajectory};
+
+/// What a support publishes about itself each tick (the Estimate message's payload).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Estimate {
+    /// ẑ1..ẑ4: position (m), velocity (m/s), acceleration (m/s²), jerk (m/s³).
+    pub z: [f64; 4],
+    /// Φ̂, the lumped-disturbance estimate, m/s³.
+    pub phi_hat: f64,
+}
+
+/// The previous neighbour's (j−1) published state, as seen by support j at tick k: it is the
+/// neighbour's output of tick k−1, never of tick k, so stepping order cannot matter.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct NeighbourEstimate {
+    /// Time of the tick the neighbour computed this at, s.
+    pub t_s: f64,
+    pub estimate: Estimate,
+    /// The neighbour's activity flag: true while it is pushing.
+    pub active: bool,
+}
+
+/// One control tick's input.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlInput {
+    pub t_s: f64,
+    pub measured_position_m: f64,
+    /// `None` for support 0, and when the neighbour's data is stale or missing (then s = 0).
+    pub neighbour: Option<NeighbourEstimate>,
+}
+
+/// One control tick's output.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ControlOutput {
+    /// Valve command u, V, already limited.
+    pub command_v: f64,
+    pub estimate: Estimate,
+    /// True while this support is pushing (its trajectory's active window).
+    pub active: bool,
+    /// True when the unlimited command exceeded the valve limit.
+    pub saturated: bool,
+}
+
+/// A support's controller.
+pub trait Controller: std::fmt::Debug + Send {
+    fn step(&mut self, input: &ControlInput) -> ControlOutput;
+    /// The lumped input gain the controller assumes (g1 of Eq. 4), m/s³/V; Φ is defined against
+    /// it. `None` for controllers without a model.
+    fn nominal_input_gain(&self) -> Option<f64>;
+}
+
+/// Limit a command to ±limit; reports whether it had to.
+#[inline]
+pub fn limit_command(raw_v: f64, limit_v: f64) -> (f64, bool) {
+    if raw_v.is_nan() {
+        return (0.0, true);
+    }
+    let limited = raw_v.clamp(-limit_v, limit_v);
+    (limited, limited != raw_v)
+}
+
+/// The controllers a support can run, as one serde-able value (for checkpoints and for
+/// building from a config without boxing).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum AnyController {
+    Pi(Pi),
+    Nnoc(Nnoc),
+}
+
+impl Controller for AnyController {
+    fn step(&mut self, input: &ControlInput) -> ControlOutput {
+        match self {
+            Self::Pi(c) => c.step(input),
+            Self::Nnoc(c) => c.step(input),
+        }
+    }
+
+    fn nominal_input_gain(&self) -> Option<f64> {
+        match self {
+            Self::Pi(c) => c.nominal_input_gain(),
+            Self::Nnoc(c) => c.nominal_input_gain(),
+        }
+    }
+}

@@ -1,0 +1,157 @@
+//! The output cooperative controller (NNOC): HOSMO (Eq. 7) for the states, NNDO (Eqs. 9–10, 26)
+//! for the lumped disturbance, cooperative backstepping (Eqs. 12–23) for the command.
+//!
+//! Two named tunings:
+//! - [`NnocTuning::paper`]: the printed numbers, unscaled: recursive differentiator by explicit
+//!   Euler with l = (8, 5, 2, 1), NNDO b = 100, κ = 500, k = (180, 80, 80).
+//! - [`NnocTuning::robust`]: the paper's structure, tuned to survive sensor noise and a bad
+//!   start; see its doc for each departure and why.
+
+use serde::{Deserialize, Serialize};
+
+use crate::backstepping::{self, BacksteppingGains, Cooperation};
+use crate::hosmo::{Hosmo, HosmoForm, HosmoTuning};
+use crate::nndo::{Nndo, NndoTuning};
+use crate::trajectory::Trajectory;
+use crate::{ControlInput, ControlOutput, Controller, Estimate, limit_command};
+
+/// Every number of one NNOC design.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NnocTuning {
+    pub observer: HosmoTuning,
+    pub nndo: NndoTuning,
+    pub law: BacksteppingGains,
+    /// g1 the law divides by (Eq. 23), m/s³/V. Eq. (4) at mid-stroke, P1 = P2 = Ps/2: 1843.
+    pub nominal_input_gain: f64,
+    /// Valve command limit, V.
+    pub command_limit_v: f64,
+    /// e1 from the measured position (true) or from ẑ1 (false).
+    pub e1_from_measurement: bool,
+    /// Stop adapting Ŵ while the command is limited (the error then says nothing about Φ).
+    pub freeze_adaptation_when_saturated: bool,
+}
+
+impl NnocTuning {
+    /// The paper's printed gains, taken literally in SI units.
+    pub fn paper() -> Self {
+        Self {
+            observer: HosmoTuning { form: HosmoForm::RecursiveEuler, lambda: [8.0, 5.0, 2.0, 1.0], lipschitz: 1.0, input_injection: false },
+            nndo: NndoTuning::paper(),
+            law: BacksteppingGains { k: [180.0, 80.0, 80.0], switching_gain: 0.0, boundary_layer: 0.0 },
+            nominal_input_gain: 1843.0,
+            command_limit_v: 10.0,
+            e1_from_measurement: true,
+            freeze_adaptation_when_saturated: false,
+        }
+    }
+
+    /// This project's design on the paper's structure:
+    /// - the differentiator in the Livne–Levant discretisation with the known input g1·u
+    ///   injected, so ẑ4 tracks Φ and L bounds only Φ̇ (L = 2e4 m/s⁴: F_d/m and the chamber
+    ///   terms change Φ by at most a few thousand m/s³ per second in these presets, with margin);
+    /// - NNDO with leakage and a weight bound, adaptation frozen while the valve saturates;
+    /// - a boundary layer instead of a bare sgn(e3).
+    pub fn robust() -> Self {
+        Self {
+            observer: HosmoTuning { form: HosmoForm::LivneLevant, lambda: [3.0, 4.16, 3.06, 1.1], lipschitz: 2e4, input_injection: true },
+            nndo: NndoTuning { leakage_per_s: 0.1, weight_limit: 2e4, ..NndoTuning::paper() },
+            law: BacksteppingGains { k: [180.0, 80.0, 80.0], switching_gain: 5.0, boundary_layer: 0.05 },
+            nominal_input_gain: 1843.0,
+            command_limit_v: 10.0,
+            e1_from_measurement: false,
+            freeze_adaptation_when_saturated: true,
+        }
+    }
+}
+
+/// Controller state of one support running NNOC.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Nnoc {
+    tuning: NnocTuning,
+    cooperation: Cooperation,
+    trajectory: Trajectory,
+    previous_trajectory: Option<Trajectory>,
+    dt_s: f64,
+    hosmo: Hosmo,
+    nndo: Nndo,
+    last_command_v: f64,
+}
+
+impl Nnoc {
+    /// `previous_trajectory` is the trajectory of support j−1 (None for support 0), needed for
+    /// the planned gap.
+    pub fn new(tuning: NnocTuning, cooperation: Cooperation, trajectory: Trajectory, previous_trajectory: Option<Trajectory>, dt_s: f64) -> Self {
+        Self {
+            hosmo: Hosmo::new(tuning.observer),
+            nndo: Nndo::new(tuning.nndo),
+            tuning,
+            cooperation,
+            trajectory,
+            previous_trajectory,
+            dt_s,
+            last_command_v: 0.0,
+        }
+    }
+
+    pub fn tuning(&self) -> &NnocTuning {
+        &self.tuning
+    }
+
+    /// The last command it issued, V.
+    pub fn last_command_v(&self) -> f64 {
+        self.last_command_v
+    }
+
+    fn current_estimate(&self) -> [f64; 4] {
+        let mut z = self.hosmo.state();
+        z[3] = self.hosmo.jerk(self.tuning.nominal_input_gain * self.last_command_v);
+        z
+    }
+}
+
+impl Controller for Nnoc {
+    fn step(&mut self, input: &ControlInput) -> ControlOutput {
+        let t = input.t_s;
+        let y = input.measured_position_m;
+        if !self.hosmo.is_anchored() {
+            self.hosmo.anchor(y, [0.0; 3]);
+        }
+        let z = self.current_estimate();
+        let reference = self.trajectory.sample(t).derivatives();
+        let active = self.trajectory.is_active(t);
+
+        let mut own = z;
+        if self.tuning.e1_from_measurement {
+            own[0] = y;
+        }
+        // δ_i = (own − y_d^(i−1)) − (neighbour − y_d,prev^(i−1)), only while both move (s = 1).
+        let delta = match (input.neighbour, self.previous_trajectory) {
+            (Some(n), Some(prev)) if active && n.active => {
+                let nref = prev.sample(n.t_s).derivatives();
+                std::array::from_fn(|i| (own[i] - reference[i]) - (n.estimate.z[i] - nref[i]))
+            }
+            _ => [0.0; 4],
+        };
+        let law = backstepping::terms(own, reference, delta, self.tuning.law.k, self.cooperation);
+        let h = self.nndo.activate([z[0], z[1], z[2], law.e[0], law.e[1], law.e[2]]);
+        let phi_hat = self.nndo.estimate(&h);
+        let g1 = self.tuning.nominal_input_gain;
+        let raw = backstepping::command(&law, &self.tuning.law, phi_hat, g1);
+        let (mut command_v, saturated) = limit_command(raw, self.tuning.command_limit_v);
+        if active {
+            if !(saturated && self.tuning.freeze_adaptation_when_saturated) {
+                self.nndo.adapt(law.e[2], &h, self.dt_s);
+            }
+        } else {
+            command_v = 0.0; // idle: valve centred
+        }
+        self.hosmo.update(y, g1 * command_v, self.dt_s);
+        self.last_command_v = command_v;
+        ControlOutput { command_v, estimate: Estimate { z, phi_hat }, active, saturated: saturated && active }
+    }
+
+    fn nominal_input_gain(&self) -> Option<f64> {
+        Some(self.tuning.nominal_input_gain)
+    }
+}

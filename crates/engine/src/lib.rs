@@ -1,0 +1,202 @@
+//! The in-process lockstep engine. Tick k (DESIGN.md, "Timing"):
+//! 1. every support's position is measured at t_k = k·dt;
+//! 2. every controller steps on its measurement and its previous neighbour's output of tick
+//!    k−1 (never k), in any order;
+//! 3. the face integrates to t_{k+1} with the commands held.
+//!
+//! Because step 2 reads only tick k−1 neighbour data, the stepping order cannot change a bit of
+//! the result; [`Engine::set_order`] exists to prove it.
+
+use control::{AnyController, ControlInput, ControlOutput, Controller, NeighbourEstimate, Nnoc, Pi};
+use hydraulics::{Face, Rng};
+use scenario::config::ControllerKind;
+use scenario::{InputTable, Metrics, TraceRow, ValidConfig};
+
+#[derive(Debug, thiserror::Error)]
+pub enum EngineError {
+    #[error("open-loop runs need an input table (--input U.csv)")]
+    MissingInput,
+    #[error("an input table was given but the controller is `{0:?}`; use --controller open-loop")]
+    UnexpectedInput(ControllerKind),
+    #[error("order must be a permutation of 0..{0}")]
+    BadOrder(usize),
+    #[error(transparent)]
+    Face(#[from] hydraulics::FaceError),
+}
+
+/// Where the commands come from.
+#[derive(Debug)]
+enum Drivers {
+    Controllers(Vec<AnyController>),
+    OpenLoop(InputTable),
+}
+
+/// Build support j's controller from the config (shared with the support process).
+pub fn build_controller(config: &ValidConfig, support: usize) -> Option<AnyController> {
+    let dt = config.timing.dt_control_s;
+    let own = config.trajectory(support);
+    let previous = support.checked_sub(1).map(|i| config.trajectory(i));
+    match config.controller.kind {
+        ControllerKind::Nnoc => Some(AnyController::Nnoc(Nnoc::new(config.controller.nnoc, config.cooperation, own, previous, dt))),
+        ControllerKind::Pi => Some(AnyController::Pi(Pi::new(config.controller.pi, own, dt))),
+        ControllerKind::OpenLoop => None,
+    }
+}
+
+/// A face and its supports, stepped tick by tick.
+#[derive(Debug)]
+pub struct Engine {
+    config: ValidConfig,
+    face: Face,
+    drivers: Drivers,
+    sensor_rngs: Vec<Rng>,
+    order: Vec<usize>,
+    tick: u64,
+    /// Each support's output of the previous tick: what its neighbour reads now.
+    published: Vec<Option<(f64, ControlOutput)>>,
+    outputs: Vec<ControlOutput>,
+    commands: Vec<f64>,
+    measurements: Vec<f64>,
+    rows: Vec<TraceRow>,
+    saturated: Vec<bool>,
+    metrics: Metrics,
+    nominal_input_gain: f64,
+}
+
+impl Engine {
+    pub fn new(config: ValidConfig, input: Option<InputTable>) -> Result<Self, EngineError> {
+        let n = config.face.supports;
+        let drivers = match (config.controller.kind, input) {
+            (ControllerKind::OpenLoop, Some(table)) => Drivers::OpenLoop(table),
+            (ControllerKind::OpenLoop, None) => return Err(EngineError::MissingInput),
+            (kind, Some(_)) => return Err(EngineError::UnexpectedInput(kind)),
+            (_, None) => Drivers::Controllers((0..n).filter_map(|j| build_controller(&config, j)).collect()),
+        };
+        let face = Face::new(config.cylinder, config.coupling, config.disturbances(), vec![config.initial_state(); n], config.timing.dt_control_s, config.timing.substeps)?;
+        let windows = (0..n).map(|j| config.error_window_s(j)).collect();
+        let with_estimation = config.controller.kind == ControllerKind::Nnoc;
+        Ok(Self {
+            sensor_rngs: (0..n).map(|j| config.sensor_rng(j)).collect(),
+            order: (0..n).collect(),
+            tick: 0,
+            published: vec![None; n],
+            outputs: vec![ControlOutput::default(); n],
+            commands: vec![0.0; n],
+            measurements: vec![0.0; n],
+            rows: vec![TraceRow::default(); n],
+            saturated: vec![false; n],
+            metrics: Metrics::new(windows, with_estimation),
+            nominal_input_gain: config.controller.nnoc.nominal_input_gain,
+            face,
+            drivers,
+            config,
+        })
+    }
+
+    /// Step the controllers in this order (a permutation of 0..N).
+    pub fn set_order(&mut self, order: Vec<usize>) -> Result<(), EngineError> {
+        let n = self.config.face.supports;
+        let mut seen = vec![false; n];
+        if order.len() != n || order.iter().any(|&j| j >= n || std::mem::replace(&mut seen[j], true)) {
+            return Err(EngineError::BadOrder(n));
+        }
+        self.order = order;
+        Ok(())
+    }
+
+    pub fn config(&self) -> &ValidConfig {
+        &self.config
+    }
+
+    /// Ticks done so far.
+    pub fn tick(&self) -> u64 {
+        self.tick
+    }
+
+    pub fn is_done(&self) -> bool {
+        self.tick >= self.config.ticks()
+    }
+
+    pub fn metrics(&self) -> &Metrics {
+        &self.metrics
+    }
+
+    pub fn face(&self) -> &Face {
+        &self.face
+    }
+
+    /// One lockstep tick. Returns the tick's rows (one per support) before the face moves on.
+    pub fn step(&mut self) -> Result<&[TraceRow], EngineError> {
+        let k = self.tick;
+        let t = self.config.tick_time_s(k);
+        let sensor = self.config.sensor;
+        for ((m, s), rng) in self.measurements.iter_mut().zip(self.face.states()).zip(&mut self.sensor_rngs) {
+            *m = sensor.measure(s.position_m, rng);
+        }
+        match &mut self.drivers {
+            Drivers::Controllers(controllers) => {
+                for &j in &self.order {
+                    let neighbour = j.checked_sub(1).and_then(|i| self.published[i]).map(|(t_s, out)| NeighbourEstimate { t_s, estimate: out.estimate, active: out.active });
+                    let out = controllers[j].step(&ControlInput { t_s: t, measured_position_m: self.measurements[j], neighbour });
+                    self.outputs[j] = out;
+                    self.commands[j] = out.command_v;
+                    self.saturated[j] = out.saturated;
+                }
+                for (p, o) in self.published.iter_mut().zip(&self.outputs) {
+                    *p = Some((t, *o));
+                }
+            }
+            Drivers::OpenLoop(table) => {
+                let u = table.commands_at(t);
+                for (j, c) in self.commands.iter_mut().enumerate() {
+                    *c = u.map_or(0.0, |u| u[j]);
+                    self.outputs[j] = ControlOutput { command_v: *c, ..ControlOutput::default() };
+                }
+            }
+        }
+        let observations = self.face.observe(&self.commands, t);
+        for (j, row) in self.rows.iter_mut().enumerate() {
+            let s = self.face.states()[j];
+            let o = &observations[j];
+            let out = &self.outputs[j];
+            *row = TraceRow {
+                t_s: t,
+                support: j,
+                yd_m: self.config.trajectory(j).sample(t).position_m,
+                y_m: s.position_m,
+                y_meas_m: self.measurements[j],
+                v_mps: s.velocity_mps,
+                a_mps2: o.acceleration_mps2,
+                z: out.estimate.z,
+                phi: o.jerk_mps3 - self.nominal_input_gain * out.command_v,
+                phi_hat: out.estimate.phi_hat,
+                u_v: out.command_v,
+                p1_pa: s.cap_pressure_pa,
+                p2_pa: s.rod_pressure_pa,
+                fc_n: o.coupling_force_n,
+                active: out.active,
+            };
+        }
+        self.metrics.record(&self.rows, &self.saturated);
+        self.face.step(&self.commands, t)?;
+        self.tick += 1;
+        Ok(&self.rows)
+    }
+
+    /// Final positions of the face, for the final straightness.
+    pub fn final_positions_m(&self) -> Vec<f64> {
+        self.face.states().iter().map(|s| s.position_m).collect()
+    }
+
+    pub fn controller_kind(&self) -> ControllerKind {
+        self.config.controller.kind
+    }
+
+    /// The controllers, when the run is closed-loop.
+    pub fn controllers(&self) -> Option<&[AnyController]> {
+        match &self.drivers {
+            Drivers::Controllers(c) => Some(c),
+            Drivers::OpenLoop(_) => None,
+        }
+    }
+}

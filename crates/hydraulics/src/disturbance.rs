@@ -1,0 +1,116 @@
+//! The paper's disturbances: the load force F_d and the chamber uncertainties Δ1, Δ2 (Section
+//! 4.1), each an offset plus one sinusoid, per cylinder.
+//!
+//! The integrator needs them at every RK4 stage. A [`Phasor`] starts from an exact `sin_cos` at
+//! each control tick and rotates by half a substep between stages, so a tick costs one
+//! trigonometric call per channel instead of forty.
+
+use serde::{Deserialize, Serialize};
+
+/// `offset + amplitude · sin(omega · t + phase)`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Waveform {
+    pub offset: f64,
+    pub amplitude: f64,
+    pub omega_rad_s: f64,
+    pub phase_rad: f64,
+}
+
+impl Waveform {
+    pub const ZERO: Self = Self { offset: 0.0, amplitude: 0.0, omega_rad_s: 0.0, phase_rad: 0.0 };
+
+    pub fn sine(amplitude: f64, omega_rad_s: f64) -> Self {
+        Self { offset: 0.0, amplitude, omega_rad_s, phase_rad: 0.0 }
+    }
+
+    pub fn value(&self, t_s: f64) -> f64 {
+        self.offset + self.amplitude * (self.omega_rad_s * t_s + self.phase_rad).sin()
+    }
+
+    pub fn rate(&self, t_s: f64) -> f64 {
+        self.amplitude * self.omega_rad_s * (self.omega_rad_s * t_s + self.phase_rad).cos()
+    }
+
+    pub fn is_finite(&self) -> bool {
+        self.offset.is_finite() && self.amplitude.is_finite() && self.omega_rad_s.is_finite() && self.phase_rad.is_finite()
+    }
+
+    /// A phasor at `t_s` that advances by `step_s` per [`Phasor::advance`].
+    pub fn phasor(&self, t_s: f64, step_s: f64) -> Phasor {
+        let (sin, cos) = (self.omega_rad_s * t_s + self.phase_rad).sin_cos();
+        let (rot_sin, rot_cos) = (self.omega_rad_s * step_s).sin_cos();
+        Phasor { offset: self.offset, amplitude: self.amplitude, sin, cos, rot_sin, rot_cos }
+    }
+}
+
+/// A [`Waveform`] sampled on a uniform time grid by rotation.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Phasor {
+    offset: f64,
+    amplitude: f64,
+    sin: f64,
+    cos: f64,
+    rot_sin: f64,
+    rot_cos: f64,
+}
+
+impl Phasor {
+    #[inline]
+    pub fn value(&self) -> f64 {
+        self.offset + self.amplitude * self.sin
+    }
+
+    #[inline]
+    pub fn advance(&mut self) {
+        let sin = self.sin * self.rot_cos + self.cos * self.rot_sin;
+        let cos = self.cos * self.rot_cos - self.sin * self.rot_sin;
+        self.sin = sin;
+        self.cos = cos;
+    }
+}
+
+/// The three disturbance channels of one cylinder.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CylinderDisturbance {
+    /// Load force F_d on the rod (positive pushes it out), N.
+    pub force_n: Waveform,
+    /// Δ1, cap-chamber modelling uncertainty, Pa/s.
+    pub cap_uncertainty_pa_s: Waveform,
+    /// Δ2, rod-chamber modelling uncertainty, Pa/s.
+    pub rod_uncertainty_pa_s: Waveform,
+}
+
+impl CylinderDisturbance {
+    /// Section 4.1: F_d = 1000 sin(0.2πt) N, Δ1 = Δ2 = 100 sin(t) Pa/s.
+    pub fn paper_sine() -> Self {
+        Self {
+            force_n: Waveform::sine(1000.0, 0.2 * std::f64::consts::PI),
+            cap_uncertainty_pa_s: Waveform::sine(100.0, 1.0),
+            rod_uncertainty_pa_s: Waveform::sine(100.0, 1.0),
+        }
+    }
+
+    pub fn is_finite(&self) -> bool {
+        self.force_n.is_finite() && self.cap_uncertainty_pa_s.is_finite() && self.rod_uncertainty_pa_s.is_finite()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn phasor_tracks_the_exact_waveform_over_a_tick() {
+        let w = Waveform { offset: 3.0, amplitude: 1000.0, omega_rad_s: 0.2 * std::f64::consts::PI, phase_rad: 0.4 };
+        let t0 = 23.517;
+        let step = 5e-5;
+        let mut p = w.phasor(t0, step);
+        for i in 0..=20 {
+            let exact = w.value(t0 + f64::from(i) * step);
+            assert!((p.value() - exact).abs() < 1e-9, "sample {i}: {} vs {exact}", p.value());
+            p.advance();
+        }
+    }
+}

@@ -1,0 +1,72 @@
+//! The run directory (DESIGN.md): config.toml, trace.csv (hashed as written), summary.json.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use sha2::{Digest, Sha256};
+
+/// Pick the run directory: the given one, or a fresh one under runs/.
+pub fn prepare(out: Option<&Path>, label: &str) -> Result<PathBuf> {
+    let dir = match out {
+        Some(d) => d.to_path_buf(),
+        None => {
+            let stamp = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_millis()).unwrap_or(0);
+            PathBuf::from("runs").join(format!("{label}-{stamp}"))
+        }
+    };
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create run directory {}", dir.display()))?;
+    Ok(dir)
+}
+
+/// trace.csv, written through a buffer and hashed byte for byte.
+pub struct TraceWriter {
+    file: BufWriter<File>,
+    hash: Sha256,
+    line: String,
+    path: PathBuf,
+}
+
+impl TraceWriter {
+    pub fn create(dir: &Path) -> Result<Self> {
+        let path = dir.join("trace.csv");
+        let file = File::create(&path).with_context(|| format!("cannot create {}", path.display()))?;
+        let mut w = Self { file: BufWriter::with_capacity(1 << 20, file), hash: Sha256::new(), line: String::with_capacity(4096), path };
+        let header = format!("{}\n", scenario::trace::HEADER);
+        w.write_bytes(header.as_bytes())?;
+        Ok(w)
+    }
+
+    pub fn write_rows(&mut self, rows: &[scenario::TraceRow]) -> Result<()> {
+        self.line.clear();
+        for r in rows {
+            r.write_csv(&mut self.line);
+        }
+        let bytes = std::mem::take(&mut self.line);
+        let res = self.write_bytes(bytes.as_bytes());
+        self.line = bytes;
+        res
+    }
+
+    fn write_bytes(&mut self, bytes: &[u8]) -> Result<()> {
+        self.hash.update(bytes);
+        self.file.write_all(bytes).with_context(|| format!("cannot write {}", self.path.display()))
+    }
+
+    /// Flush and return the SHA-256 of everything written, hex.
+    pub fn finish(mut self) -> Result<String> {
+        self.file.flush().with_context(|| format!("cannot write {}", self.path.display()))?;
+        let digest = self.hash.finalize();
+        Ok(digest.iter().map(|b| format!("{b:02x}")).collect())
+    }
+}
+
+pub fn write_text(dir: &Path, name: &str, text: &str) -> Result<()> {
+    let path = dir.join(name);
+    std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))
+}
+
+pub fn version() -> String {
+    format!("{} ({})", env!("CARGO_PKG_VERSION"), env!("LONGWALL_GIT_REVISION"))
+}

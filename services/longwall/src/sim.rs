@@ -1,0 +1,104 @@
+//! `longwall sim`: the in-process engine, tick by tick, into a run directory.
+
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use engine::Engine;
+use scenario::summary::{Faults, Runtime};
+use scenario::{InputTable, Summary};
+
+use crate::cli::SimArgs;
+use crate::{paper, rundir};
+
+pub fn run(args: &SimArgs) -> Result<ExitCode> {
+    let config = crate::cli::resolve_config(&args.scenario)?;
+    let input = match &args.scenario.input {
+        Some(path) => {
+            let text = std::fs::read_to_string(path).with_context(|| format!("cannot read input table {}", path.display()))?;
+            let limit = config.controller.pi.command_limit_v.max(config.controller.nnoc.command_limit_v);
+            Some(InputTable::parse(&text, config.face.supports, limit).with_context(|| format!("input table {} rejected", path.display()))?)
+        }
+        None => None,
+    };
+    let controller = controller_label(&config);
+    let mut engine = Engine::new(config.clone(), input)?;
+    let dir = rundir::prepare(args.out.as_deref(), &format!("{}-{controller}", config.preset))?;
+    rundir::write_text(&dir, "config.toml", &config.to_toml())?;
+
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = Arc::clone(&stop);
+        // A second handler cannot be installed in one process; then Ctrl-C simply kills it.
+        if let Err(e) = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst)) {
+            tracing::warn!("Ctrl-C will not stop the run cleanly: {e}");
+        }
+    }
+
+    tracing::info!(preset = %config.preset, controller, supports = config.face.supports, ticks = config.ticks(), dir = %dir.display(), "sim starting");
+    let started = Instant::now();
+    let mut trace = rundir::TraceWriter::create(&dir)?;
+    let every = config.record.every;
+    while !engine.is_done() {
+        if stop.load(Ordering::Relaxed) {
+            tracing::warn!(tick = engine.tick(), "interrupted; writing what was computed");
+            break;
+        }
+        let k = engine.tick();
+        let rows = engine.step()?;
+        if k % every == 0 {
+            trace.write_rows(rows)?;
+        }
+    }
+    let wall_s = started.elapsed().as_secs_f64();
+    let trace_sha256 = trace.finish()?;
+    let complete = engine.is_done();
+    let simulated_s = engine.tick() as f64 * config.timing.dt_control_s;
+    let metrics = engine.metrics();
+    let summary = Summary {
+        preset: config.preset.clone(),
+        controller: controller.clone(),
+        mode: "engine".into(),
+        seed: config.seed,
+        command: std::env::args().collect::<Vec<_>>().join(" "),
+        version: rundir::version(),
+        complete,
+        supports: config.face.supports,
+        ticks: engine.tick(),
+        dt_control_s: config.timing.dt_control_s,
+        config_fingerprint: config.fingerprint_hex(),
+        trace_sha256,
+        tracking: metrics.tracking(),
+        estimation: metrics.estimation(),
+        face: metrics.face(&engine.final_positions_m()),
+        faults: Faults::default(),
+        runtime: Runtime { wall_s, realtime_factor: if wall_s > 0.0 { simulated_s / wall_s } else { 0.0 } },
+        saturation_pct: metrics.saturation_pct(),
+    };
+    rundir::write_text(&dir, "summary.json", &(serde_json::to_string_pretty(&summary)? + "\n"))?;
+    if !args.quiet {
+        print!("{}", paper::result_table(&summary));
+        println!("run directory: {}", dir.display());
+    }
+    if !complete {
+        eprintln!("run interrupted after {} of {} ticks; {} is marked incomplete", engine.tick(), config.ticks(), dir.display());
+        return Ok(ExitCode::from(130));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `pi`, `open-loop`, or `nnoc-<tuning>`.
+pub fn controller_label(config: &scenario::ValidConfig) -> String {
+    use scenario::config::{ControllerKind, TuningName};
+    match config.controller.kind {
+        ControllerKind::Pi => "pi".into(),
+        ControllerKind::OpenLoop => "open-loop".into(),
+        ControllerKind::Nnoc => match config.controller.tuning {
+            TuningName::Paper => "nnoc-paper".into(),
+            TuningName::Robust => "nnoc-robust".into(),
+            TuningName::Custom => "nnoc-custom".into(),
+        },
+    }
+}
