@@ -36,15 +36,36 @@ pub struct HosmoTuning {
     /// Inject the known input g1·u into the chain (then ẑ4 estimates Φ, reported as the jerk
     /// g1·u + ẑ4). Only with the Livne–Levant form.
     pub input_injection: bool,
+    /// Acquisition: right after anchoring, the observer runs with this larger L and decays
+    /// geometrically to `lipschitz` over `acquisition_s`, so it locks on within a few ticks (a
+    /// bad start, a restart) and then filters as the tracking L allows. 0 = no acquisition.
+    #[serde(default)]
+    pub acquisition_lipschitz: f64,
+    /// Length of the acquisition phase, s.
+    #[serde(default)]
+    pub acquisition_s: f64,
 }
 
 impl HosmoTuning {
     pub fn effective_gains(&self) -> [f64; 4] {
+        self.gains_for(self.lipschitz)
+    }
+
+    fn gains_for(&self, lipschitz: f64) -> [f64; 4] {
         let p = match self.form {
             HosmoForm::RecursiveEuler => [0.25, 1.0 / 3.0, 0.5, 1.0],
             HosmoForm::LivneLevant => [0.25, 0.5, 0.75, 1.0],
         };
-        std::array::from_fn(|i| self.lambda[i] * self.lipschitz.powf(p[i]))
+        std::array::from_fn(|i| self.lambda[i] * lipschitz.powf(p[i]))
+    }
+
+    /// L at `age_s` after anchoring.
+    pub fn lipschitz_at(&self, age_s: f64) -> f64 {
+        if self.acquisition_s <= 0.0 || self.acquisition_lipschitz <= self.lipschitz || age_s >= self.acquisition_s {
+            return self.lipschitz;
+        }
+        let remaining = 1.0 - age_s / self.acquisition_s;
+        self.lipschitz * (self.acquisition_lipschitz / self.lipschitz).powf(remaining)
     }
 }
 
@@ -55,11 +76,13 @@ pub struct Hosmo {
     gains: [f64; 4],
     z: [f64; 4],
     anchored: bool,
+    /// Time since the last anchoring, s (drives the acquisition phase).
+    age_s: f64,
 }
 
 impl Hosmo {
     pub fn new(tuning: HosmoTuning) -> Self {
-        Self { gains: tuning.effective_gains(), tuning, z: [0.0; 4], anchored: false }
+        Self { gains: tuning.gains_for(tuning.lipschitz_at(0.0)), tuning, z: [0.0; 4], anchored: false, age_s: 0.0 }
     }
 
     /// Reset onto a measurement: position = y, derivatives zero (or given). A restarted or
@@ -67,6 +90,8 @@ impl Hosmo {
     pub fn anchor(&mut self, position_m: f64, derivatives: [f64; 3]) {
         self.z = [position_m, derivatives[0], derivatives[1], derivatives[2]];
         self.anchored = true;
+        self.age_s = 0.0;
+        self.gains = self.tuning.gains_for(self.tuning.lipschitz_at(0.0));
     }
 
     pub fn is_anchored(&self) -> bool {
@@ -94,6 +119,10 @@ impl Hosmo {
             self.anchor(y_m, [0.0; 3]);
         }
         let z = self.z; // all four from the old state
+        if self.age_s < self.tuning.acquisition_s {
+            self.gains = self.tuning.gains_for(self.tuning.lipschitz_at(self.age_s));
+        }
+        self.age_s += tau_s;
         let [l1, l2, l3, l4] = self.gains;
         match self.tuning.form {
             HosmoForm::RecursiveEuler => {
@@ -124,7 +153,7 @@ mod tests {
     use super::*;
 
     fn livne_levant(lipschitz: f64) -> Hosmo {
-        Hosmo::new(HosmoTuning { form: HosmoForm::LivneLevant, lambda: [3.0, 4.16, 3.06, 1.1], lipschitz, input_injection: false })
+        Hosmo::new(HosmoTuning { form: HosmoForm::LivneLevant, lambda: [3.0, 4.16, 3.06, 1.1], lipschitz, input_injection: false, acquisition_lipschitz: 0.0, acquisition_s: 0.0 })
     }
 
     /// For a cubic the fourth derivative is zero, so Levant's homogeneity bound in discrete time
@@ -187,7 +216,7 @@ mod tests {
 
     #[test]
     fn paper_recursive_form_tracks_a_slow_sine() {
-        let mut h = Hosmo::new(HosmoTuning { form: HosmoForm::RecursiveEuler, lambda: [8.0, 5.0, 2.0, 1.0], lipschitz: 1.0, input_injection: false });
+        let mut h = Hosmo::new(HosmoTuning { form: HosmoForm::RecursiveEuler, lambda: [8.0, 5.0, 2.0, 1.0], lipschitz: 1.0, input_injection: false, acquisition_lipschitz: 0.0, acquisition_s: 0.0 });
         let (a, w) = (0.2, 0.125 * std::f64::consts::PI);
         let mut worst_v = 0.0f64;
         for k in 0..40_000 {

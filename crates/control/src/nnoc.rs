@@ -30,37 +30,48 @@ pub struct NnocTuning {
     pub e1_from_measurement: bool,
     /// Stop adapting Ŵ while the command is limited (the error then says nothing about Φ).
     pub freeze_adaptation_when_saturated: bool,
+    /// Add the observer's own Φ estimate (ẑ4, with input injection) to the NNDO's, so the NNDO
+    /// only learns what the observer misses.
+    #[serde(default)]
+    pub observer_feedforward: bool,
 }
 
 impl NnocTuning {
     /// The paper's printed gains, taken literally in SI units.
     pub fn paper() -> Self {
         Self {
-            observer: HosmoTuning { form: HosmoForm::RecursiveEuler, lambda: [8.0, 5.0, 2.0, 1.0], lipschitz: 1.0, input_injection: false },
+            observer: HosmoTuning { form: HosmoForm::RecursiveEuler, lambda: [8.0, 5.0, 2.0, 1.0], lipschitz: 1.0, input_injection: false, acquisition_lipschitz: 0.0, acquisition_s: 0.0 },
             nndo: NndoTuning::paper(),
             law: BacksteppingGains { k: [180.0, 80.0, 80.0], switching_gain: 0.0, boundary_layer: 0.0 },
             nominal_input_gain: 1843.0,
             command_limit_v: 10.0,
             e1_from_measurement: true,
             freeze_adaptation_when_saturated: false,
+            observer_feedforward: false,
         }
     }
 
-    /// This project's design on the paper's structure:
+    /// This project's design on the paper's structure (numbers from the sweep in the README):
     /// - the differentiator in the Livne–Levant discretisation with the known input g1·u
-    ///   injected, so ẑ4 tracks Φ and L bounds only Φ̇ (L = 2e4 m/s⁴: F_d/m and the chamber
-    ///   terms change Φ by at most a few thousand m/s³ per second in these presets, with margin);
+    ///   injected, so ẑ4 tracks Φ and L need only bound Φ̇ (L = 2e4 m/s⁴ while tracking);
+    /// - an acquisition phase: for 50 ms after anchoring, L starts at 3e6 and decays
+    ///   geometrically to 2e4, so the observer locks on within a few ticks of a bad start (the
+    ///   unbalanced start accelerates the rod at ≈48 m/s² from the first instant) and then
+    ///   filters noise as the small L allows; above ≈1e7 the discrete chatter (∝ L·τ²) swamps it;
+    /// - stiffer error dynamics, k = (320, 150, 150): with a good observer they cut the start
+    ///   transient and the tracking error, and stay clear of the valve limit;
     /// - NNDO with leakage and a weight bound, adaptation frozen while the valve saturates;
     /// - a boundary layer instead of a bare sgn(e3).
     pub fn robust() -> Self {
         Self {
-            observer: HosmoTuning { form: HosmoForm::LivneLevant, lambda: [3.0, 4.16, 3.06, 1.1], lipschitz: 2e4, input_injection: true },
+            observer: HosmoTuning { form: HosmoForm::LivneLevant, lambda: [3.0, 4.16, 3.06, 1.1], lipschitz: 2e4, input_injection: true, acquisition_lipschitz: 3e6, acquisition_s: 0.05 },
             nndo: NndoTuning { leakage_per_s: 0.1, weight_limit: 2e4, ..NndoTuning::paper() },
-            law: BacksteppingGains { k: [180.0, 80.0, 80.0], switching_gain: 5.0, boundary_layer: 0.05 },
+            law: BacksteppingGains { k: [320.0, 150.0, 150.0], switching_gain: 5.0, boundary_layer: 0.05 },
             nominal_input_gain: 1843.0,
             command_limit_v: 10.0,
             e1_from_measurement: false,
             freeze_adaptation_when_saturated: true,
+            observer_feedforward: false,
         }
     }
 }
@@ -135,7 +146,8 @@ impl Controller for Nnoc {
         };
         let law = backstepping::terms(own, reference, delta, self.tuning.law.k, self.cooperation);
         let h = self.nndo.activate([z[0], z[1], z[2], law.e[0], law.e[1], law.e[2]]);
-        let phi_hat = self.nndo.estimate(&h);
+        let observer_phi = if self.tuning.observer_feedforward && self.tuning.observer.input_injection { self.hosmo.state()[3] } else { 0.0 };
+        let phi_hat = self.nndo.estimate(&h) + observer_phi;
         let g1 = self.tuning.nominal_input_gain;
         let raw = backstepping::command(&law, &self.tuning.law, phi_hat, g1);
         let (mut command_v, saturated) = limit_command(raw, self.tuning.command_limit_v);
