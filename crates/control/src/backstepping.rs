@@ -50,7 +50,13 @@ pub struct LawTerms {
 
 /// Errors and α̇2 from own estimates `z` (z1..z4), reference derivatives `yd` (y_d, ẏ_d, ÿ_d,
 /// y⃛_d) and cooperative deviations `delta` (δ1..δ4, already multiplied by s).
-pub fn terms(z: [f64; 4], yd: [f64; 4], delta: [f64; 4], k: [f64; 3], coop: Cooperation) -> LawTerms {
+pub fn terms(
+    z: [f64; 4],
+    yd: [f64; 4],
+    delta: [f64; 4],
+    k: [f64; 3],
+    coop: Cooperation,
+) -> LawTerms {
     let [k1, k2, _] = k;
     let Cooperation { beta, gamma } = coop;
     let e1 = z[0] - yd[0] + beta * delta[0];
@@ -64,14 +70,18 @@ pub fn terms(z: [f64; 4], yd: [f64; 4], delta: [f64; 4], k: [f64; 3], coop: Coop
     let alpha2 = -e1 - k2 * e2 + alpha1_dot - gamma * delta[2];
     let alpha2_dot = -e1_dot - k2 * e2_dot + alpha1_ddot - gamma * delta[3];
     let e3 = z[2] - alpha2;
-    LawTerms { e: [e1, e2, e3], alpha2_dot }
+    LawTerms {
+        e: [e1, e2, e3],
+        alpha2_dot,
+    }
 }
 
 /// The unlimited command of Eq. (23), V.
 pub fn command(t: &LawTerms, gains: &BacksteppingGains, phi_hat: f64, input_gain: f64) -> f64 {
     let [_, e2, e3] = t.e;
     let k3 = gains.k[2];
-    (-phi_hat + t.alpha2_dot - e2 - k3 * e3 - gains.switching_gain * sat(e3, gains.boundary_layer)) / input_gain
+    (-phi_hat + t.alpha2_dot - e2 - k3 * e3 - gains.switching_gain * sat(e3, gains.boundary_layer))
+        / input_gain
 }
 
 #[cfg(test)]
@@ -83,15 +93,30 @@ mod tests {
     /// without an active cooperative term from a neighbour following its own trajectory.
     #[test]
     fn lyapunov_error_dynamics_hold_with_a_perfect_phi_hat() {
-        let gains = BacksteppingGains { k: [180.0, 80.0, 80.0], switching_gain: 0.5, boundary_layer: 0.0 };
+        let gains = BacksteppingGains {
+            k: [180.0, 80.0, 80.0],
+            switching_gain: 0.5,
+            boundary_layer: 0.0,
+        };
         let g1 = 1843.0;
         let phi = |t: f64| 300.0 * (2.0 * t).sin() + 50.0;
         let yd = |t: f64| [0.1 * t.sin(), 0.1 * t.cos(), -0.1 * t.sin(), -0.1 * t.cos()];
         let neighbour = |t: f64| {
-            let r = [0.05 * (0.7 * t).sin(), 0.035 * (0.7 * t).cos(), -0.0245 * (0.7 * t).sin(), -0.01715 * (0.7 * t).cos()];
+            let r = [
+                0.05 * (0.7 * t).sin(),
+                0.035 * (0.7 * t).cos(),
+                -0.0245 * (0.7 * t).sin(),
+                -0.01715 * (0.7 * t).cos(),
+            ];
             (r, [r[0] + 0.003, r[1], r[2], r[3]]) // its reference and its state, 3 mm off its plan
         };
-        for coop in [Cooperation::default(), Cooperation { beta: 0.5, gamma: 0.3 }] {
+        for coop in [
+            Cooperation::default(),
+            Cooperation {
+                beta: 0.5,
+                gamma: 0.3,
+            },
+        ] {
             let mut z = [0.02, -0.01, 0.05, 0.0];
             let dt = 1e-6;
             let mut last_v = f64::INFINITY;
@@ -104,7 +129,10 @@ mod tests {
                 let u = command(&law, &gains, phi(t), g1);
                 let v = 0.5 * law.e.iter().map(|e| e * e).sum::<f64>();
                 if step % 1000 == 0 {
-                    assert!(v <= last_v * (1.0 + 1e-9) + 1e-12, "V rose at t = {t}: {v} > {last_v} ({coop:?})");
+                    assert!(
+                        v <= last_v * (1.0 + 1e-9) + 1e-12,
+                        "V rose at t = {t}: {v} > {last_v} ({coop:?})"
+                    );
                     last_v = v;
                 }
                 let jerk = g1 * u + phi(t);

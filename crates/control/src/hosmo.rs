@@ -61,7 +61,10 @@ impl HosmoTuning {
 
     /// L at `age_s` after anchoring.
     pub fn lipschitz_at(&self, age_s: f64) -> f64 {
-        if self.acquisition_s <= 0.0 || self.acquisition_lipschitz <= self.lipschitz || age_s >= self.acquisition_s {
+        if self.acquisition_s <= 0.0
+            || self.acquisition_lipschitz <= self.lipschitz
+            || age_s >= self.acquisition_s
+        {
             return self.lipschitz;
         }
         let remaining = 1.0 - age_s / self.acquisition_s;
@@ -82,7 +85,13 @@ pub struct Hosmo {
 
 impl Hosmo {
     pub fn new(tuning: HosmoTuning) -> Self {
-        Self { gains: tuning.gains_for(tuning.lipschitz_at(0.0)), tuning, z: [0.0; 4], anchored: false, age_s: 0.0 }
+        Self {
+            gains: tuning.gains_for(tuning.lipschitz_at(0.0)),
+            tuning,
+            z: [0.0; 4],
+            anchored: false,
+            age_s: 0.0,
+        }
     }
 
     /// Reset onto a measurement: position = y, derivatives zero (or given). A restarted or
@@ -105,7 +114,11 @@ impl Hosmo {
 
     /// The estimated jerk: ẑ4, or g1·u + ẑ4 when the input is injected.
     pub fn jerk(&self, input_jerk_mps3: f64) -> f64 {
-        if self.tuning.input_injection { self.z[3] + input_jerk_mps3 } else { self.z[3] }
+        if self.tuning.input_injection {
+            self.z[3] + input_jerk_mps3
+        } else {
+            self.z[3]
+        }
     }
 
     pub fn tuning(&self) -> &HosmoTuning {
@@ -130,11 +143,20 @@ impl Hosmo {
                 let v2 = -l2 * signed_pow(z[1] - v1, 2.0 / 3.0) + z[2];
                 let v3 = -l3 * signed_pow(z[2] - v2, 0.5) + z[3];
                 let v4 = -l4 * sgn(z[3] - v3);
-                self.z = [z[0] + tau_s * v1, z[1] + tau_s * v2, z[2] + tau_s * v3, z[3] + tau_s * v4];
+                self.z = [
+                    z[0] + tau_s * v1,
+                    z[1] + tau_s * v2,
+                    z[2] + tau_s * v3,
+                    z[3] + tau_s * v4,
+                ];
             }
             HosmoForm::LivneLevant => {
                 let sigma = z[0] - y_m;
-                let b = if self.tuning.input_injection { input_jerk_mps3 } else { 0.0 };
+                let b = if self.tuning.input_injection {
+                    input_jerk_mps3
+                } else {
+                    0.0
+                };
                 let top = z[3] + b; // ż3 of the chain
                 let (t, t2, t3) = (tau_s, tau_s * tau_s / 2.0, tau_s * tau_s * tau_s / 6.0);
                 self.z = [
@@ -153,7 +175,14 @@ mod tests {
     use super::*;
 
     fn livne_levant(lipschitz: f64) -> Hosmo {
-        Hosmo::new(HosmoTuning { form: HosmoForm::LivneLevant, lambda: [3.0, 4.16, 3.06, 1.1], lipschitz, input_injection: false, acquisition_lipschitz: 0.0, acquisition_s: 0.0 })
+        Hosmo::new(HosmoTuning {
+            form: HosmoForm::LivneLevant,
+            lambda: [3.0, 4.16, 3.06, 1.1],
+            lipschitz,
+            input_injection: false,
+            acquisition_lipschitz: 0.0,
+            acquisition_s: 0.0,
+        })
     }
 
     /// For a cubic the fourth derivative is zero, so Levant's homogeneity bound in discrete time
@@ -163,14 +192,21 @@ mod tests {
     fn recovers_the_derivatives_of_cubics() {
         let tau = 1e-3;
         let lipschitz = 1e3;
-        let cubics: [[f64; 4]; 4] = [[0.1, 0.0, 0.0, 0.0], [0.0, 0.05, 0.0, 0.0], [0.02, -0.1, 0.3, 0.0], [-0.05, 0.02, -0.4, 0.9]];
+        let cubics: [[f64; 4]; 4] = [
+            [0.1, 0.0, 0.0, 0.0],
+            [0.0, 0.05, 0.0, 0.0],
+            [0.02, -0.1, 0.3, 0.0],
+            [-0.05, 0.02, -0.4, 0.9],
+        ];
         for c in cubics {
-            let f = |t: f64| [
-                c[0] + c[1] * t + c[2] * t * t + c[3] * t * t * t,
-                c[1] + 2.0 * c[2] * t + 3.0 * c[3] * t * t,
-                2.0 * c[2] + 6.0 * c[3] * t,
-                6.0 * c[3],
-            ];
+            let f = |t: f64| {
+                [
+                    c[0] + c[1] * t + c[2] * t * t + c[3] * t * t * t,
+                    c[1] + 2.0 * c[2] * t + 3.0 * c[3] * t * t,
+                    2.0 * c[2] + 6.0 * c[3] * t,
+                    6.0 * c[3],
+                ]
+            };
             let mut h = livne_levant(lipschitz);
             h.anchor(c[0], [0.0; 3]);
             let mut worst = [0.0f64; 4];
@@ -178,15 +214,15 @@ mod tests {
                 let t = f64::from(k) * tau;
                 if k > 4000 {
                     let truth = f(t);
-                    for i in 0..4 {
-                        worst[i] = worst[i].max((h.state()[i] - truth[i]).abs());
+                    for ((w, z), x) in worst.iter_mut().zip(h.state()).zip(truth) {
+                        *w = w.max((z - x).abs());
                     }
                 }
                 h.update(f(t)[0], 0.0, tau);
             }
-            for i in 0..4 {
-                let bound = 30.0 * lipschitz * tau.powi(4 - i as i32);
-                assert!(worst[i] <= bound, "cubic {c:?}: |ẑ{} error| {} > {bound}", i + 1, worst[i]);
+            for (i, w) in (0i32..).zip(worst) {
+                let bound = 30.0 * lipschitz * tau.powi(4 - i);
+                assert!(w <= bound, "cubic {c:?}: |ẑ{} error| {w} > {bound}", i + 1);
             }
         }
     }
@@ -211,12 +247,23 @@ mod tests {
         }
         assert!(worst[2] < 1e-6, "position error {}", worst[2]);
         assert!(worst[0] < 1e-3 * a * w, "velocity error {}", worst[0]);
-        assert!(worst[1] < 2e-2 * a * w * w, "acceleration error {}", worst[1]);
+        assert!(
+            worst[1] < 2e-2 * a * w * w,
+            "acceleration error {}",
+            worst[1]
+        );
     }
 
     #[test]
     fn paper_recursive_form_tracks_a_slow_sine() {
-        let mut h = Hosmo::new(HosmoTuning { form: HosmoForm::RecursiveEuler, lambda: [8.0, 5.0, 2.0, 1.0], lipschitz: 1.0, input_injection: false, acquisition_lipschitz: 0.0, acquisition_s: 0.0 });
+        let mut h = Hosmo::new(HosmoTuning {
+            form: HosmoForm::RecursiveEuler,
+            lambda: [8.0, 5.0, 2.0, 1.0],
+            lipschitz: 1.0,
+            input_injection: false,
+            acquisition_lipschitz: 0.0,
+            acquisition_s: 0.0,
+        });
         let (a, w) = (0.2, 0.125 * std::f64::consts::PI);
         let mut worst_v = 0.0f64;
         for k in 0..40_000 {

@@ -84,6 +84,9 @@ pub fn limit_command(raw_v: f64, limit_v: f64) -> (f64, bool) {
 
 /// The controllers a support can run, as one serde-able value (for checkpoints and for
 /// building from a config without boxing).
+// NNOC dominates the size, and a face holds mostly NNOCs: boxing it would only add an
+// indirection per step.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum AnyController {
     Pi(Pi),

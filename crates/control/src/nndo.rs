@@ -34,7 +34,13 @@ pub struct NndoTuning {
 
 impl NndoTuning {
     pub fn paper() -> Self {
-        Self { centres: [-1.0, -0.5, 0.0, 0.5, 1.0], width: 100.0, learning_rate: 500.0, leakage_per_s: 0.0, weight_limit: 0.0 }
+        Self {
+            centres: [-1.0, -0.5, 0.0, 0.5, 1.0],
+            width: 100.0,
+            learning_rate: 500.0,
+            leakage_per_s: 0.0,
+            weight_limit: 0.0,
+        }
     }
 }
 
@@ -50,7 +56,10 @@ pub struct Activation(Hidden);
 
 impl Nndo {
     pub fn new(tuning: NndoTuning) -> Self {
-        Self { tuning, weights: [0.0; NODES] }
+        Self {
+            tuning,
+            weights: [0.0; NODES],
+        }
     }
 
     pub fn weights(&self) -> [f64; NODES] {
@@ -108,7 +117,10 @@ mod tests {
 
     #[test]
     fn projection_bounds_the_weights() {
-        let mut n = Nndo::new(NndoTuning { weight_limit: 2.0, ..NndoTuning::paper() });
+        let mut n = Nndo::new(NndoTuning {
+            weight_limit: 2.0,
+            ..NndoTuning::paper()
+        });
         let h = n.activate([0.0; INPUTS]);
         for _ in 0..1000 {
             n.adapt(10.0, &h, 1e-3);

@@ -40,9 +40,20 @@ impl NnocTuning {
     /// The paper's printed gains, taken literally in SI units.
     pub fn paper() -> Self {
         Self {
-            observer: HosmoTuning { form: HosmoForm::RecursiveEuler, lambda: [8.0, 5.0, 2.0, 1.0], lipschitz: 1.0, input_injection: false, acquisition_lipschitz: 0.0, acquisition_s: 0.0 },
+            observer: HosmoTuning {
+                form: HosmoForm::RecursiveEuler,
+                lambda: [8.0, 5.0, 2.0, 1.0],
+                lipschitz: 1.0,
+                input_injection: false,
+                acquisition_lipschitz: 0.0,
+                acquisition_s: 0.0,
+            },
             nndo: NndoTuning::paper(),
-            law: BacksteppingGains { k: [180.0, 80.0, 80.0], switching_gain: 0.0, boundary_layer: 0.0 },
+            law: BacksteppingGains {
+                k: [180.0, 80.0, 80.0],
+                switching_gain: 0.0,
+                boundary_layer: 0.0,
+            },
             nominal_input_gain: 1843.0,
             command_limit_v: 10.0,
             e1_from_measurement: true,
@@ -64,9 +75,24 @@ impl NnocTuning {
     /// - a boundary layer instead of a bare sgn(e3).
     pub fn robust() -> Self {
         Self {
-            observer: HosmoTuning { form: HosmoForm::LivneLevant, lambda: [3.0, 4.16, 3.06, 1.1], lipschitz: 2e4, input_injection: true, acquisition_lipschitz: 3e6, acquisition_s: 0.05 },
-            nndo: NndoTuning { leakage_per_s: 0.1, weight_limit: 2e4, ..NndoTuning::paper() },
-            law: BacksteppingGains { k: [320.0, 150.0, 150.0], switching_gain: 5.0, boundary_layer: 0.05 },
+            observer: HosmoTuning {
+                form: HosmoForm::LivneLevant,
+                lambda: [3.0, 4.16, 3.06, 1.1],
+                lipschitz: 2e4,
+                input_injection: true,
+                acquisition_lipschitz: 3e6,
+                acquisition_s: 0.05,
+            },
+            nndo: NndoTuning {
+                leakage_per_s: 0.1,
+                weight_limit: 2e4,
+                ..NndoTuning::paper()
+            },
+            law: BacksteppingGains {
+                k: [320.0, 150.0, 150.0],
+                switching_gain: 5.0,
+                boundary_layer: 0.05,
+            },
             nominal_input_gain: 1843.0,
             command_limit_v: 10.0,
             e1_from_measurement: false,
@@ -92,7 +118,13 @@ pub struct Nnoc {
 impl Nnoc {
     /// `previous_trajectory` is the trajectory of support j−1 (None for support 0), needed for
     /// the planned gap.
-    pub fn new(tuning: NnocTuning, cooperation: Cooperation, trajectory: Trajectory, previous_trajectory: Option<Trajectory>, dt_s: f64) -> Self {
+    pub fn new(
+        tuning: NnocTuning,
+        cooperation: Cooperation,
+        trajectory: Trajectory,
+        previous_trajectory: Option<Trajectory>,
+        dt_s: f64,
+    ) -> Self {
         Self {
             hosmo: Hosmo::new(tuning.observer),
             nndo: Nndo::new(tuning.nndo),
@@ -116,7 +148,9 @@ impl Nnoc {
 
     fn current_estimate(&self) -> [f64; 4] {
         let mut z = self.hosmo.state();
-        z[3] = self.hosmo.jerk(self.tuning.nominal_input_gain * self.last_command_v);
+        z[3] = self
+            .hosmo
+            .jerk(self.tuning.nominal_input_gain * self.last_command_v);
         z
     }
 }
@@ -145,8 +179,15 @@ impl Controller for Nnoc {
             _ => [0.0; 4],
         };
         let law = backstepping::terms(own, reference, delta, self.tuning.law.k, self.cooperation);
-        let h = self.nndo.activate([z[0], z[1], z[2], law.e[0], law.e[1], law.e[2]]);
-        let observer_phi = if self.tuning.observer_feedforward && self.tuning.observer.input_injection { self.hosmo.state()[3] } else { 0.0 };
+        let h = self
+            .nndo
+            .activate([z[0], z[1], z[2], law.e[0], law.e[1], law.e[2]]);
+        let observer_phi =
+            if self.tuning.observer_feedforward && self.tuning.observer.input_injection {
+                self.hosmo.state()[3]
+            } else {
+                0.0
+            };
         let phi_hat = self.nndo.estimate(&h) + observer_phi;
         let g1 = self.tuning.nominal_input_gain;
         let raw = backstepping::command(&law, &self.tuning.law, phi_hat, g1);
@@ -160,7 +201,12 @@ impl Controller for Nnoc {
         }
         self.hosmo.update(y, g1 * command_v, self.dt_s);
         self.last_command_v = command_v;
-        ControlOutput { command_v, estimate: Estimate { z, phi_hat }, active, saturated: saturated && active }
+        ControlOutput {
+            command_v,
+            estimate: Estimate { z, phi_hat },
+            active,
+            saturated: saturated && active,
+        }
     }
 
     fn nominal_input_gain(&self) -> Option<f64> {

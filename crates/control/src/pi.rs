@@ -20,7 +20,11 @@ pub struct PiTuning {
 
 impl Default for PiTuning {
     fn default() -> Self {
-        Self { kp_v_per_m: 800.0, ki_v_per_m_s: 20.0, command_limit_v: 10.0 }
+        Self {
+            kp_v_per_m: 800.0,
+            ki_v_per_m_s: 20.0,
+            command_limit_v: 10.0,
+        }
     }
 }
 
@@ -34,7 +38,12 @@ pub struct Pi {
 
 impl Pi {
     pub fn new(tuning: PiTuning, trajectory: Trajectory, dt_s: f64) -> Self {
-        Self { tuning, trajectory, dt_s, integral_m_s: 0.0 }
+        Self {
+            tuning,
+            trajectory,
+            dt_s,
+            integral_m_s: 0.0,
+        }
     }
 }
 
@@ -43,19 +52,36 @@ impl Controller for Pi {
         let t = input.t_s;
         let y = input.measured_position_m;
         let active = self.trajectory.is_active(t);
-        let estimate = Estimate { z: [y, 0.0, 0.0, 0.0], phi_hat: 0.0 };
+        let estimate = Estimate {
+            z: [y, 0.0, 0.0, 0.0],
+            phi_hat: 0.0,
+        };
         if !active {
-            return ControlOutput { command_v: 0.0, estimate, active, saturated: false };
+            return ControlOutput {
+                command_v: 0.0,
+                estimate,
+                active,
+                saturated: false,
+            };
         }
         let e = self.trajectory.sample(t).position_m - y;
-        let PiTuning { kp_v_per_m: kp, ki_v_per_m_s: ki, command_limit_v: limit } = self.tuning;
+        let PiTuning {
+            kp_v_per_m: kp,
+            ki_v_per_m_s: ki,
+            command_limit_v: limit,
+        } = self.tuning;
         let candidate = self.integral_m_s + e * self.dt_s;
         let raw = kp * e + ki * candidate;
         let (command_v, saturated) = limit_command(raw, limit);
         if !(saturated && raw.signum() == e.signum()) {
             self.integral_m_s = candidate;
         }
-        ControlOutput { command_v, estimate, active, saturated }
+        ControlOutput {
+            command_v,
+            estimate,
+            active,
+            saturated,
+        }
     }
 
     fn nominal_input_gain(&self) -> Option<f64> {
@@ -69,10 +95,19 @@ mod tests {
 
     #[test]
     fn integral_does_not_wind_up_while_saturated() {
-        let traj = Trajectory::Push { origin_m: 0.0, stroke_m: 0.1, start_s: 0.0, duration_s: 0.001 };
+        let traj = Trajectory::Push {
+            origin_m: 0.0,
+            stroke_m: 0.1,
+            start_s: 0.0,
+            duration_s: 0.001,
+        };
         let mut pi = Pi::new(PiTuning::default(), traj, 1e-3);
         for k in 0..2000 {
-            let out = pi.step(&ControlInput { t_s: 0.0005 + f64::from(k) * 1e-9, measured_position_m: -0.5, neighbour: None });
+            let out = pi.step(&ControlInput {
+                t_s: 0.0005 + f64::from(k) * 1e-9,
+                measured_position_m: -0.5,
+                neighbour: None,
+            });
             assert!(out.saturated && out.command_v == 10.0);
         }
         assert_eq!(pi.integral_m_s, 0.0);
@@ -80,9 +115,18 @@ mod tests {
 
     #[test]
     fn idle_outside_the_push() {
-        let traj = Trajectory::Push { origin_m: 0.0, stroke_m: 0.1, start_s: 1.0, duration_s: 1.0 };
+        let traj = Trajectory::Push {
+            origin_m: 0.0,
+            stroke_m: 0.1,
+            start_s: 1.0,
+            duration_s: 1.0,
+        };
         let mut pi = Pi::new(PiTuning::default(), traj, 1e-3);
-        let out = pi.step(&ControlInput { t_s: 0.5, measured_position_m: 0.05, neighbour: None });
+        let out = pi.step(&ControlInput {
+            t_s: 0.5,
+            measured_position_m: 0.05,
+            neighbour: None,
+        });
         assert_eq!((out.command_v, out.active), (0.0, false));
     }
 }

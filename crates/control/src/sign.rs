@@ -16,7 +16,11 @@ pub fn sgn(x: f64) -> f64 {
 /// sgn smoothed by a boundary layer of half-width `width` (linear inside); `width = 0` is sgn.
 #[inline]
 pub fn sat(x: f64, width: f64) -> f64 {
-    if width > 0.0 { (x / width).clamp(-1.0, 1.0) } else { sgn(x) }
+    if width > 0.0 {
+        (x / width).clamp(-1.0, 1.0)
+    } else {
+        sgn(x)
+    }
 }
 
 /// |x|^p · sgn(x), the signed power of the homogeneous differentiator.
@@ -57,7 +61,10 @@ mod tests {
         for &p in &[0.25, 0.5, 0.75, 1.0 / 3.0, 2.0 / 3.0, 0.6] {
             for &x in &[-7.3, -1e-6, 0.0, 2e-9, 0.4, 1234.5] {
                 let expected = sgn(x) * x.abs().powf(p);
-                assert!((signed_pow(x, p) - expected).abs() <= 1e-12 * expected.abs().max(1.0), "p {p} x {x}");
+                assert!(
+                    (signed_pow(x, p) - expected).abs() <= 1e-12 * expected.abs().max(1.0),
+                    "p {p} x {x}"
+                );
             }
         }
     }

@@ -14,7 +14,12 @@ pub struct Reference {
 
 impl Reference {
     pub fn derivatives(&self) -> [f64; 4] {
-        [self.position_m, self.velocity_mps, self.acceleration_mps2, self.jerk_mps3]
+        [
+            self.position_m,
+            self.velocity_mps,
+            self.acceleration_mps2,
+            self.jerk_mps3,
+        ]
     }
 }
 
@@ -23,22 +28,39 @@ impl Reference {
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum Trajectory {
     /// Section 4.1: y_d = A sin(ωt)(1 − exp(−c t²)); always active.
-    Sine { amplitude_m: f64, omega_rad_s: f64, ramp_per_s2: f64 },
+    Sine {
+        amplitude_m: f64,
+        omega_rad_s: f64,
+        ramp_per_s2: f64,
+    },
     /// A smooth push of `stroke_m` from `origin_m`, starting at `start_s` and lasting
     /// `duration_s`, along the septic smootherstep 35τ⁴ − 84τ⁵ + 70τ⁶ − 20τ⁷ (speed,
     /// acceleration and jerk all zero at both ends). Active only during the push.
-    Push { origin_m: f64, stroke_m: f64, start_s: f64, duration_s: f64 },
+    Push {
+        origin_m: f64,
+        stroke_m: f64,
+        start_s: f64,
+        duration_s: f64,
+    },
 }
 
 impl Trajectory {
     /// The paper's Section 4.1 trajectory: 0.2 sin(0.125πt)(1 − exp(−0.01t²)) m.
     pub fn paper_sine() -> Self {
-        Self::Sine { amplitude_m: 0.2, omega_rad_s: 0.125 * std::f64::consts::PI, ramp_per_s2: 0.01 }
+        Self::Sine {
+            amplitude_m: 0.2,
+            omega_rad_s: 0.125 * std::f64::consts::PI,
+            ramp_per_s2: 0.01,
+        }
     }
 
     pub fn sample(&self, t_s: f64) -> Reference {
         match *self {
-            Self::Sine { amplitude_m: a, omega_rad_s: w, ramp_per_s2: c } => {
+            Self::Sine {
+                amplitude_m: a,
+                omega_rad_s: w,
+                ramp_per_s2: c,
+            } => {
                 let (s, co) = (w * t_s).sin_cos();
                 let f = [s, w * co, -w * w * s, -w * w * w * co];
                 let e = (-c * t_s * t_s).exp();
@@ -52,10 +74,16 @@ impl Trajectory {
                     position_m: a * f[0] * g[0],
                     velocity_mps: a * (f[1] * g[0] + f[0] * g[1]),
                     acceleration_mps2: a * (f[2] * g[0] + 2.0 * f[1] * g[1] + f[0] * g[2]),
-                    jerk_mps3: a * (f[3] * g[0] + 3.0 * f[2] * g[1] + 3.0 * f[1] * g[2] + f[0] * g[3]),
+                    jerk_mps3: a
+                        * (f[3] * g[0] + 3.0 * f[2] * g[1] + 3.0 * f[1] * g[2] + f[0] * g[3]),
                 }
             }
-            Self::Push { origin_m, stroke_m, start_s, duration_s } => {
+            Self::Push {
+                origin_m,
+                stroke_m,
+                start_s,
+                duration_s,
+            } => {
                 let tau = ((t_s - start_s) / duration_s).clamp(0.0, 1.0);
                 let (t2, t3) = (tau * tau, tau * tau * tau);
                 let t4 = t2 * t2;
@@ -78,7 +106,11 @@ impl Trajectory {
     pub fn is_active(&self, t_s: f64) -> bool {
         match *self {
             Self::Sine { .. } => true,
-            Self::Push { start_s, duration_s, .. } => t_s >= start_s && t_s <= start_s + duration_s,
+            Self::Push {
+                start_s,
+                duration_s,
+                ..
+            } => t_s >= start_s && t_s <= start_s + duration_s,
         }
     }
 
@@ -86,7 +118,9 @@ impl Trajectory {
     pub fn final_position_m(&self) -> Option<f64> {
         match *self {
             Self::Sine { .. } => None,
-            Self::Push { origin_m, stroke_m, .. } => Some(origin_m + stroke_m),
+            Self::Push {
+                origin_m, stroke_m, ..
+            } => Some(origin_m + stroke_m),
         }
     }
 
@@ -95,7 +129,11 @@ impl Trajectory {
     pub fn error_window_s(&self, settle_s: f64) -> (f64, f64) {
         match *self {
             Self::Sine { .. } => (f64::NEG_INFINITY, f64::INFINITY),
-            Self::Push { start_s, duration_s, .. } => (start_s, start_s + duration_s + settle_s),
+            Self::Push {
+                start_s,
+                duration_s,
+                ..
+            } => (start_s, start_s + duration_s + settle_s),
         }
     }
 }
@@ -107,11 +145,19 @@ mod tests {
     fn check_derivatives(traj: Trajectory, times: &[f64]) {
         let h = 1e-5;
         for &t in times {
-            let (a, b) = (traj.sample(t - h).derivatives(), traj.sample(t + h).derivatives());
+            let (a, b) = (
+                traj.sample(t - h).derivatives(),
+                traj.sample(t + h).derivatives(),
+            );
             let mid = traj.sample(t).derivatives();
             for i in 0..3 {
                 let fd = (b[i] - a[i]) / (2.0 * h);
-                assert!((fd - mid[i + 1]).abs() < 1e-5 * mid[i + 1].abs().max(1e-2), "{traj:?} t {t} d{} fd {fd} vs {}", i + 1, mid[i + 1]);
+                assert!(
+                    (fd - mid[i + 1]).abs() < 1e-5 * mid[i + 1].abs().max(1e-2),
+                    "{traj:?} t {t} d{} fd {fd} vs {}",
+                    i + 1,
+                    mid[i + 1]
+                );
             }
         }
     }
@@ -123,11 +169,19 @@ mod tests {
 
     #[test]
     fn push_derivatives_are_consistent_and_it_ends_at_rest() {
-        let push = Trajectory::Push { origin_m: 0.01, stroke_m: 0.1, start_s: 1.0, duration_s: 4.0 };
+        let push = Trajectory::Push {
+            origin_m: 0.01,
+            stroke_m: 0.1,
+            start_s: 1.0,
+            duration_s: 4.0,
+        };
         check_derivatives(push, &[1.2, 2.0, 3.0, 4.5, 4.99]);
         let end = push.sample(5.0);
         assert!((end.position_m - 0.11).abs() < 1e-15);
-        assert_eq!((end.velocity_mps, end.acceleration_mps2, end.jerk_mps3), (0.0, 0.0, 0.0));
+        assert_eq!(
+            (end.velocity_mps, end.acceleration_mps2, end.jerk_mps3),
+            (0.0, 0.0, 0.0)
+        );
         assert_eq!(push.sample(0.0).position_m, 0.01);
         assert!(!push.is_active(0.99) && push.is_active(1.0) && !push.is_active(5.01));
     }

@@ -7,7 +7,9 @@
 //! Because step 2 reads only tick k−1 neighbour data, the stepping order cannot change a bit of
 //! the result; [`Engine::set_order`] exists to prove it.
 
-use control::{AnyController, ControlInput, ControlOutput, Controller, NeighbourEstimate, Nnoc, Pi};
+use control::{
+    AnyController, ControlInput, ControlOutput, Controller, NeighbourEstimate, Nnoc, Pi,
+};
 use hydraulics::{Face, Rng};
 use scenario::config::ControllerKind;
 use scenario::{InputTable, Metrics, TraceRow, ValidConfig};
@@ -37,7 +39,13 @@ pub fn build_controller(config: &ValidConfig, support: usize) -> Option<AnyContr
     let own = config.trajectory(support);
     let previous = support.checked_sub(1).map(|i| config.trajectory(i));
     match config.controller.kind {
-        ControllerKind::Nnoc => Some(AnyController::Nnoc(Nnoc::new(config.controller.nnoc, config.cooperation, own, previous, dt))),
+        ControllerKind::Nnoc => Some(AnyController::Nnoc(Nnoc::new(
+            config.controller.nnoc,
+            config.cooperation,
+            own,
+            previous,
+            dt,
+        ))),
         ControllerKind::Pi => Some(AnyController::Pi(Pi::new(config.controller.pi, own, dt))),
         ControllerKind::OpenLoop => None,
     }
@@ -70,9 +78,20 @@ impl Engine {
             (ControllerKind::OpenLoop, Some(table)) => Drivers::OpenLoop(table),
             (ControllerKind::OpenLoop, None) => return Err(EngineError::MissingInput),
             (kind, Some(_)) => return Err(EngineError::UnexpectedInput(kind)),
-            (_, None) => Drivers::Controllers((0..n).filter_map(|j| build_controller(&config, j)).collect()),
+            (_, None) => Drivers::Controllers(
+                (0..n)
+                    .filter_map(|j| build_controller(&config, j))
+                    .collect(),
+            ),
         };
-        let face = Face::new(config.cylinder, config.coupling, config.disturbances(), vec![config.initial_state(); n], config.timing.dt_control_s, config.timing.substeps)?;
+        let face = Face::new(
+            config.cylinder,
+            config.coupling,
+            config.disturbances(),
+            vec![config.initial_state(); n],
+            config.timing.dt_control_s,
+            config.timing.substeps,
+        )?;
         let windows = (0..n).map(|j| config.error_window_s(j)).collect();
         let with_estimation = config.controller.kind == ControllerKind::Nnoc;
         Ok(Self {
@@ -97,7 +116,11 @@ impl Engine {
     pub fn set_order(&mut self, order: Vec<usize>) -> Result<(), EngineError> {
         let n = self.config.face.supports;
         let mut seen = vec![false; n];
-        if order.len() != n || order.iter().any(|&j| j >= n || std::mem::replace(&mut seen[j], true)) {
+        if order.len() != n
+            || order
+                .iter()
+                .any(|&j| j >= n || std::mem::replace(&mut seen[j], true))
+        {
             return Err(EngineError::BadOrder(n));
         }
         self.order = order;
@@ -130,14 +153,30 @@ impl Engine {
         let k = self.tick;
         let t = self.config.tick_time_s(k);
         let sensor = self.config.sensor;
-        for ((m, s), rng) in self.measurements.iter_mut().zip(self.face.states()).zip(&mut self.sensor_rngs) {
+        for ((m, s), rng) in self
+            .measurements
+            .iter_mut()
+            .zip(self.face.states())
+            .zip(&mut self.sensor_rngs)
+        {
             *m = sensor.measure(s.position_m, rng);
         }
         match &mut self.drivers {
             Drivers::Controllers(controllers) => {
                 for &j in &self.order {
-                    let neighbour = j.checked_sub(1).and_then(|i| self.published[i]).map(|(t_s, out)| NeighbourEstimate { t_s, estimate: out.estimate, active: out.active });
-                    let out = controllers[j].step(&ControlInput { t_s: t, measured_position_m: self.measurements[j], neighbour });
+                    let neighbour =
+                        j.checked_sub(1)
+                            .and_then(|i| self.published[i])
+                            .map(|(t_s, out)| NeighbourEstimate {
+                                t_s,
+                                estimate: out.estimate,
+                                active: out.active,
+                            });
+                    let out = controllers[j].step(&ControlInput {
+                        t_s: t,
+                        measured_position_m: self.measurements[j],
+                        neighbour,
+                    });
                     self.outputs[j] = out;
                     self.commands[j] = out.command_v;
                     self.saturated[j] = out.saturated;
@@ -150,7 +189,10 @@ impl Engine {
                 let u = table.commands_at(t);
                 for (j, c) in self.commands.iter_mut().enumerate() {
                     *c = u.map_or(0.0, |u| u[j]);
-                    self.outputs[j] = ControlOutput { command_v: *c, ..ControlOutput::default() };
+                    self.outputs[j] = ControlOutput {
+                        command_v: *c,
+                        ..ControlOutput::default()
+                    };
                 }
             }
         }

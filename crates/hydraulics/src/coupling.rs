@@ -31,16 +31,23 @@ impl CouplingParams {
         if excess <= 0.0 {
             return 0.0;
         }
-        self.stiffness_n_per_m * excess.copysign(relative_position_m) + self.damping_n_s_per_m * relative_velocity_mps
+        self.stiffness_n_per_m * excess.copysign(relative_position_m)
+            + self.damping_n_s_per_m * relative_velocity_mps
     }
 
     /// Time derivative of [`Self::joint_force_n`] along the motion.
     #[inline]
-    pub fn joint_force_rate_n_s(&self, relative_position_m: f64, relative_velocity_mps: f64, relative_acceleration_mps2: f64) -> f64 {
+    pub fn joint_force_rate_n_s(
+        &self,
+        relative_position_m: f64,
+        relative_velocity_mps: f64,
+        relative_acceleration_mps2: f64,
+    ) -> f64 {
         if relative_position_m.abs() <= self.clearance_m {
             return 0.0;
         }
-        self.stiffness_n_per_m * relative_velocity_mps + self.damping_n_s_per_m * relative_acceleration_mps2
+        self.stiffness_n_per_m * relative_velocity_mps
+            + self.damping_n_s_per_m * relative_acceleration_mps2
     }
 }
 
@@ -50,7 +57,11 @@ mod tests {
 
     #[test]
     fn dead_zone_then_spring() {
-        let c = CouplingParams { stiffness_n_per_m: 1e5, clearance_m: 0.01, damping_n_s_per_m: 0.0 };
+        let c = CouplingParams {
+            stiffness_n_per_m: 1e5,
+            clearance_m: 0.01,
+            damping_n_s_per_m: 0.0,
+        };
         assert_eq!(c.joint_force_n(0.009, 1.0), 0.0);
         assert!((c.joint_force_n(0.02, 0.0) - 1e3).abs() < 1e-9);
         assert!((c.joint_force_n(-0.02, 0.0) + 1e3).abs() < 1e-9);

@@ -103,7 +103,8 @@ impl CylinderParams {
     /// (Ps − P1)/P2 = (A1/A2)², i.e. the pressures an extending valve would hold at zero speed.
     pub fn balanced_state(&self, position_m: f64) -> CylinderState {
         let n3 = self.area_ratio().powi(3);
-        let p1 = self.return_pressure_pa + (self.supply_pressure_pa - self.return_pressure_pa) * n3 / (1.0 + n3);
+        let p1 = self.return_pressure_pa
+            + (self.supply_pressure_pa - self.return_pressure_pa) * n3 / (1.0 + n3);
         CylinderState {
             position_m,
             velocity_mps: 0.0,
@@ -115,14 +116,21 @@ impl CylinderParams {
     /// The unbalanced start: both chambers at Ps/2 (a net force (A1 − A2)·Ps/2 on the rod).
     pub fn unbalanced_state(&self, position_m: f64) -> CylinderState {
         let half = 0.5 * self.supply_pressure_pa;
-        CylinderState { position_m, velocity_mps: 0.0, cap_pressure_pa: half, rod_pressure_pa: half }
+        CylinderState {
+            position_m,
+            velocity_mps: 0.0,
+            cap_pressure_pa: half,
+            rod_pressure_pa: half,
+        }
     }
 
     /// Chamber volumes (V01 + A1 y, V02 − A2 y), floored.
     #[inline]
     pub fn chamber_volumes_m3(&self, position_m: f64) -> (f64, f64) {
-        let v1 = (self.cap_volume_m3 + self.piston_area_m2 * position_m).max(self.min_chamber_volume_m3);
-        let v2 = (self.rod_volume_m3 - self.annulus_area_m2 * position_m).max(self.min_chamber_volume_m3);
+        let v1 =
+            (self.cap_volume_m3 + self.piston_area_m2 * position_m).max(self.min_chamber_volume_m3);
+        let v2 = (self.rod_volume_m3 - self.annulus_area_m2 * position_m)
+            .max(self.min_chamber_volume_m3);
         (v1, v2)
     }
 
@@ -148,9 +156,15 @@ impl CylinderParams {
         let (p1, p2) = (state.cap_pressure_pa, state.rod_pressure_pa);
         let gain = self.valve_gain * command_v;
         if command_v > 0.0 {
-            (gain * self.orifice_root(ps - p1), gain * self.orifice_root(p2 - pr))
+            (
+                gain * self.orifice_root(ps - p1),
+                gain * self.orifice_root(p2 - pr),
+            )
         } else if command_v < 0.0 {
-            (gain * self.orifice_root(p1 - pr), gain * self.orifice_root(ps - p2))
+            (
+                gain * self.orifice_root(p1 - pr),
+                gain * self.orifice_root(ps - p2),
+            )
         } else {
             (0.0, 0.0)
         }
@@ -158,20 +172,34 @@ impl CylinderParams {
 
     /// Right-hand side of Eqs. (1)–(3) for one cylinder.
     #[inline]
-    pub fn rates(&self, state: &CylinderState, command_v: f64, load: &CylinderLoad) -> CylinderRates {
+    pub fn rates(
+        &self,
+        state: &CylinderState,
+        command_v: f64,
+        load: &CylinderLoad,
+    ) -> CylinderRates {
         let (q1, q2) = self.valve_flows_m3_s(command_v, state);
         let (v1, v2) = self.chamber_volumes_m3(state.position_m);
         let (p1, p2) = (state.cap_pressure_pa, state.rod_pressure_pa);
         let v = state.velocity_mps;
         let leak = self.leakage_m3_per_s_pa * (p1 - p2);
         // Eq. (1): m ÿ = A1 P1 − A2 P2 − b ẏ + F_d − f_c
-        let acceleration = (self.piston_area_m2 * p1 - self.annulus_area_m2 * p2 - self.viscous_friction_n_s_per_m * v
+        let acceleration = (self.piston_area_m2 * p1
+            - self.annulus_area_m2 * p2
+            - self.viscous_friction_n_s_per_m * v
             + load.force_n)
             / self.mass_kg;
         // Eq. (3)
-        let dp1 = self.bulk_modulus_pa / v1 * (q1 - self.piston_area_m2 * v - leak) + load.cap_uncertainty_pa_s;
-        let dp2 = self.bulk_modulus_pa / v2 * (-q2 + self.annulus_area_m2 * v + leak) + load.rod_uncertainty_pa_s;
-        CylinderRates { velocity_mps: v, acceleration_mps2: acceleration, cap_pressure_pa_s: dp1, rod_pressure_pa_s: dp2 }
+        let dp1 = self.bulk_modulus_pa / v1 * (q1 - self.piston_area_m2 * v - leak)
+            + load.cap_uncertainty_pa_s;
+        let dp2 = self.bulk_modulus_pa / v2 * (-q2 + self.annulus_area_m2 * v + leak)
+            + load.rod_uncertainty_pa_s;
+        CylinderRates {
+            velocity_mps: v,
+            acceleration_mps2: acceleration,
+            cap_pressure_pa_s: dp1,
+            rod_pressure_pa_s: dp2,
+        }
     }
 
     /// The input gain g1 of Eq. (4) at a given state and command direction, m/s³/V.
@@ -180,7 +208,10 @@ impl CylinderParams {
         let (q1, q2) = self.valve_flows_m3_s(probe, state);
         let (v1, v2) = self.chamber_volumes_m3(state.position_m);
         // Q1 = k_t u R1 and Q2 = k_t u R2, so R1 = Q1/(k_t u) for the unit probe.
-        let (r1, r2) = (q1 / (self.valve_gain * probe), q2 / (self.valve_gain * probe));
+        let (r1, r2) = (
+            q1 / (self.valve_gain * probe),
+            q2 / (self.valve_gain * probe),
+        );
         self.valve_gain * self.bulk_modulus_pa / self.mass_kg
             * (self.piston_area_m2 * r1 / v1 + self.annulus_area_m2 * r2 / v2)
     }
@@ -210,8 +241,16 @@ mod tests {
     fn balanced_state_matches_equations_md() {
         let p = CylinderParams::default();
         let s = p.balanced_state(0.0);
-        assert!((s.cap_pressure_pa - 0.586e6).abs() < 2e3, "{}", s.cap_pressure_pa);
-        assert!((s.rod_pressure_pa - 1.148e6).abs() < 3e3, "{}", s.rod_pressure_pa);
+        assert!(
+            (s.cap_pressure_pa - 0.586e6).abs() < 2e3,
+            "{}",
+            s.cap_pressure_pa
+        );
+        assert!(
+            (s.rod_pressure_pa - 1.148e6).abs() < 3e3,
+            "{}",
+            s.rod_pressure_pa
+        );
         let force = p.piston_area_m2 * s.cap_pressure_pa - p.annulus_area_m2 * s.rod_pressure_pa;
         assert!(force.abs() < 1e-6);
     }
@@ -243,7 +282,11 @@ mod tests {
     #[test]
     fn end_stops_hold_the_rod() {
         let p = CylinderParams::default();
-        let mut s = CylinderState { position_m: 0.6, velocity_mps: 0.3, ..p.balanced_state(0.0) };
+        let mut s = CylinderState {
+            position_m: 0.6,
+            velocity_mps: 0.3,
+            ..p.balanced_state(0.0)
+        };
         p.enforce_limits(&mut s);
         assert_eq!((s.position_m, s.velocity_mps), (0.5, 0.0));
     }

@@ -18,10 +18,20 @@ pub struct Waveform {
 }
 
 impl Waveform {
-    pub const ZERO: Self = Self { offset: 0.0, amplitude: 0.0, omega_rad_s: 0.0, phase_rad: 0.0 };
+    pub const ZERO: Self = Self {
+        offset: 0.0,
+        amplitude: 0.0,
+        omega_rad_s: 0.0,
+        phase_rad: 0.0,
+    };
 
     pub fn sine(amplitude: f64, omega_rad_s: f64) -> Self {
-        Self { offset: 0.0, amplitude, omega_rad_s, phase_rad: 0.0 }
+        Self {
+            offset: 0.0,
+            amplitude,
+            omega_rad_s,
+            phase_rad: 0.0,
+        }
     }
 
     pub fn value(&self, t_s: f64) -> f64 {
@@ -33,14 +43,33 @@ impl Waveform {
     }
 
     pub fn is_finite(&self) -> bool {
-        self.offset.is_finite() && self.amplitude.is_finite() && self.omega_rad_s.is_finite() && self.phase_rad.is_finite()
+        self.offset.is_finite()
+            && self.amplitude.is_finite()
+            && self.omega_rad_s.is_finite()
+            && self.phase_rad.is_finite()
     }
 
     /// A phasor at `t_s` that advances by `step_s` per [`Phasor::advance`].
     pub fn phasor(&self, t_s: f64, step_s: f64) -> Phasor {
-        let (sin, cos) = (self.omega_rad_s * t_s + self.phase_rad).sin_cos();
         let (rot_sin, rot_cos) = (self.omega_rad_s * step_s).sin_cos();
-        Phasor { offset: self.offset, amplitude: self.amplitude, sin, cos, rot_sin, rot_cos }
+        let mut p = Phasor {
+            offset: self.offset,
+            amplitude: self.amplitude,
+            sin: 0.0,
+            cos: 1.0,
+            rot_sin,
+            rot_cos,
+        };
+        self.restart(&mut p, t_s);
+        p
+    }
+
+    /// Move a phasor made by [`Self::phasor`] to `t_s`, keeping its step (one `sin_cos`).
+    #[inline]
+    pub fn restart(&self, phasor: &mut Phasor, t_s: f64) {
+        let (sin, cos) = (self.omega_rad_s * t_s + self.phase_rad).sin_cos();
+        phasor.sin = sin;
+        phasor.cos = cos;
     }
 }
 
@@ -93,7 +122,9 @@ impl CylinderDisturbance {
     }
 
     pub fn is_finite(&self) -> bool {
-        self.force_n.is_finite() && self.cap_uncertainty_pa_s.is_finite() && self.rod_uncertainty_pa_s.is_finite()
+        self.force_n.is_finite()
+            && self.cap_uncertainty_pa_s.is_finite()
+            && self.rod_uncertainty_pa_s.is_finite()
     }
 }
 
@@ -103,13 +134,22 @@ mod tests {
 
     #[test]
     fn phasor_tracks_the_exact_waveform_over_a_tick() {
-        let w = Waveform { offset: 3.0, amplitude: 1000.0, omega_rad_s: 0.2 * std::f64::consts::PI, phase_rad: 0.4 };
+        let w = Waveform {
+            offset: 3.0,
+            amplitude: 1000.0,
+            omega_rad_s: 0.2 * std::f64::consts::PI,
+            phase_rad: 0.4,
+        };
         let t0 = 23.517;
         let step = 5e-5;
         let mut p = w.phasor(t0, step);
         for i in 0..=20 {
             let exact = w.value(t0 + f64::from(i) * step);
-            assert!((p.value() - exact).abs() < 1e-9, "sample {i}: {} vs {exact}", p.value());
+            assert!(
+                (p.value() - exact).abs() < 1e-9,
+                "sample {i}: {} vs {exact}",
+                p.value()
+            );
             p.advance();
         }
     }

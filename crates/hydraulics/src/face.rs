@@ -11,8 +11,14 @@ pub enum FaceError {
     #[error("a face needs at least one cylinder")]
     NoCylinders,
     #[error("{what}: expected {expected} entries, got {got}")]
-    LengthMismatch { what: &'static str, expected: usize, got: usize },
-    #[error("time step must be positive and finite with substeps >= 1 (dt_control_s = {dt_control_s}, substeps = {substeps})")]
+    LengthMismatch {
+        what: &'static str,
+        expected: usize,
+        got: usize,
+    },
+    #[error(
+        "time step must be positive and finite with substeps >= 1 (dt_control_s = {dt_control_s}, substeps = {substeps})"
+    )]
     BadTimeStep { dt_control_s: f64, substeps: u32 },
 }
 
@@ -61,19 +67,44 @@ impl Face {
             return Err(FaceError::NoCylinders);
         }
         if disturbances.len() != n {
-            return Err(FaceError::LengthMismatch { what: "disturbances", expected: n, got: disturbances.len() });
+            return Err(FaceError::LengthMismatch {
+                what: "disturbances",
+                expected: n,
+                got: disturbances.len(),
+            });
         }
         if !(dt_control_s.is_finite() && dt_control_s > 0.0) || substeps == 0 {
-            return Err(FaceError::BadTimeStep { dt_control_s, substeps });
+            return Err(FaceError::BadTimeStep {
+                dt_control_s,
+                substeps,
+            });
         }
         let scratch = Scratch {
             stage: initial.clone(),
             k: std::array::from_fn(|_| vec![CylinderRates::default(); n]),
-            phasors: vec![[Phasor::default(); 3]; n],
+            phasors: disturbances
+                .iter()
+                .map(|d| {
+                    let half = 0.5 * dt_control_s / f64::from(substeps);
+                    [
+                        d.force_n.phasor(0.0, half),
+                        d.cap_uncertainty_pa_s.phasor(0.0, half),
+                        d.rod_uncertainty_pa_s.phasor(0.0, half),
+                    ]
+                })
+                .collect(),
             loads: vec![CylinderLoad::default(); n],
             joint_forces: vec![0.0; n],
         };
-        Ok(Self { params, coupling, disturbances, states: initial, dt_control_s, substeps, scratch })
+        Ok(Self {
+            params,
+            coupling,
+            disturbances,
+            states: initial,
+            dt_control_s,
+            substeps,
+            scratch,
+        })
     }
 
     pub fn len(&self) -> usize {
@@ -97,19 +128,45 @@ impl Face {
     pub fn step(&mut self, commands_v: &[f64], t_k_s: f64) -> Result<(), FaceError> {
         let n = self.states.len();
         if commands_v.len() != n {
-            return Err(FaceError::LengthMismatch { what: "commands", expected: n, got: commands_v.len() });
+            return Err(FaceError::LengthMismatch {
+                what: "commands",
+                expected: n,
+                got: commands_v.len(),
+            });
         }
         let h = self.dt_control_s / f64::from(self.substeps);
         let half = 0.5 * h;
         for (phasors, d) in self.scratch.phasors.iter_mut().zip(&self.disturbances) {
-            *phasors = [d.force_n.phasor(t_k_s, half), d.cap_uncertainty_pa_s.phasor(t_k_s, half), d.rod_uncertainty_pa_s.phasor(t_k_s, half)];
+            d.force_n.restart(&mut phasors[0], t_k_s);
+            d.cap_uncertainty_pa_s.restart(&mut phasors[1], t_k_s);
+            d.rod_uncertainty_pa_s.restart(&mut phasors[2], t_k_s);
         }
-        let Self { params, coupling, states, scratch, .. } = self;
-        let Scratch { stage, k, phasors, loads, joint_forces } = scratch;
+        let Self {
+            params,
+            coupling,
+            states,
+            scratch,
+            ..
+        } = self;
+        let Scratch {
+            stage,
+            k,
+            phasors,
+            loads,
+            joint_forces,
+        } = scratch;
         let [k1, k2, k3, k4] = k;
         for _ in 0..self.substeps {
             sample_loads(phasors, loads);
-            face_rates(params, coupling, states, commands_v, loads, joint_forces, k1);
+            face_rates(
+                params,
+                coupling,
+                states,
+                commands_v,
+                loads,
+                joint_forces,
+                k1,
+            );
             advance_phasors(phasors);
             sample_loads(phasors, loads);
             euler_into(stage, states, k1, half);
@@ -121,7 +178,9 @@ impl Face {
             euler_into(stage, states, k3, h);
             face_rates(params, coupling, stage, commands_v, loads, joint_forces, k4);
             for (i, s) in states.iter_mut().enumerate() {
-                let w = |f: fn(&CylinderRates) -> f64| (f(&k1[i]) + 2.0 * f(&k2[i]) + 2.0 * f(&k3[i]) + f(&k4[i])) * (h / 6.0);
+                let w = |f: fn(&CylinderRates) -> f64| {
+                    (f(&k1[i]) + 2.0 * f(&k2[i]) + 2.0 * f(&k3[i]) + f(&k4[i])) * (h / 6.0)
+                };
                 s.position_m += w(|r| r.velocity_mps);
                 s.velocity_mps += w(|r| r.acceleration_mps2);
                 s.cap_pressure_pa += w(|r| r.cap_pressure_pa_s);
@@ -147,8 +206,18 @@ impl Face {
             .collect();
         let mut joints = vec![0.0; n];
         let mut rates = vec![CylinderRates::default(); n];
-        let commands: Vec<f64> = (0..n).map(|i| commands_v.get(i).copied().unwrap_or(0.0)).collect();
-        face_rates(&self.params, &self.coupling, &self.states, &commands, &loads, &mut joints, &mut rates);
+        let commands: Vec<f64> = (0..n)
+            .map(|i| commands_v.get(i).copied().unwrap_or(0.0))
+            .collect();
+        face_rates(
+            &self.params,
+            &self.coupling,
+            &self.states,
+            &commands,
+            &loads,
+            &mut joints,
+            &mut rates,
+        );
         let coupling_force = |i: usize| joints[i] - joints.get(i + 1).copied().unwrap_or(0.0);
         // d f_joint/dt needs the relative acceleration, known now that every cylinder's rates are.
         let joint_rate = |i: usize| {
@@ -167,12 +236,17 @@ impl Face {
             .map(|i| {
                 let r = &rates[i];
                 let coupling_rate = joint_rate(i) - if i + 1 < n { joint_rate(i + 1) } else { 0.0 };
-                let jerk = (p.piston_area_m2 * r.cap_pressure_pa_s - p.annulus_area_m2 * r.rod_pressure_pa_s
+                let jerk = (p.piston_area_m2 * r.cap_pressure_pa_s
+                    - p.annulus_area_m2 * r.rod_pressure_pa_s
                     - p.viscous_friction_n_s_per_m * r.acceleration_mps2
                     + self.disturbances[i].force_n.rate(t_s)
                     - coupling_rate)
                     / p.mass_kg;
-                CylinderObservation { acceleration_mps2: r.acceleration_mps2, jerk_mps3: jerk, coupling_force_n: coupling_force(i) }
+                CylinderObservation {
+                    acceleration_mps2: r.acceleration_mps2,
+                    jerk_mps3: jerk,
+                    coupling_force_n: coupling_force(i),
+                }
             })
             .collect()
     }
@@ -181,7 +255,11 @@ impl Face {
 #[inline]
 fn sample_loads(phasors: &[[Phasor; 3]], loads: &mut [CylinderLoad]) {
     for (l, p) in loads.iter_mut().zip(phasors) {
-        *l = CylinderLoad { force_n: p[0].value(), cap_uncertainty_pa_s: p[1].value(), rod_uncertainty_pa_s: p[2].value() };
+        *l = CylinderLoad {
+            force_n: p[0].value(),
+            cap_uncertainty_pa_s: p[1].value(),
+            rod_uncertainty_pa_s: p[2].value(),
+        };
     }
 }
 
@@ -221,14 +299,18 @@ fn face_rates(
         joint_forces[0] = 0.0;
         for i in 1..n {
             let (a, b) = (&states[i], &states[i - 1]);
-            joint_forces[i] = coupling.joint_force_n(a.position_m - b.position_m, a.velocity_mps - b.velocity_mps);
+            joint_forces[i] = coupling
+                .joint_force_n(a.position_m - b.position_m, a.velocity_mps - b.velocity_mps);
         }
     } else {
         joint_forces.iter_mut().for_each(|f| *f = 0.0);
     }
     for i in 0..n {
         let coupling_force = joint_forces[i] - if i + 1 < n { joint_forces[i + 1] } else { 0.0 };
-        let load = CylinderLoad { force_n: loads[i].force_n - coupling_force, ..loads[i] };
+        let load = CylinderLoad {
+            force_n: loads[i].force_n - coupling_force,
+            ..loads[i]
+        };
         out[i] = params.rates(&states[i], commands_v[i], &load);
     }
 }
@@ -237,14 +319,35 @@ fn face_rates(
 mod tests {
     use super::*;
 
-    fn lone(initial: CylinderState, disturbance: CylinderDisturbance, params: CylinderParams, substeps: u32) -> Face {
-        Face::new(params, CouplingParams::default(), vec![disturbance], vec![initial], 1e-3, substeps).expect("valid face")
+    fn lone(
+        initial: CylinderState,
+        disturbance: CylinderDisturbance,
+        params: CylinderParams,
+        substeps: u32,
+    ) -> Face {
+        Face::new(
+            params,
+            CouplingParams::default(),
+            vec![disturbance],
+            vec![initial],
+            1e-3,
+            substeps,
+        )
+        .expect("valid face")
     }
 
     #[test]
     fn zero_command_without_leakage_or_disturbance_keeps_the_rod_still() {
-        let params = CylinderParams { leakage_m3_per_s_pa: 0.0, ..CylinderParams::default() };
-        let mut face = lone(params.balanced_state(0.0), CylinderDisturbance::default(), params, 10);
+        let params = CylinderParams {
+            leakage_m3_per_s_pa: 0.0,
+            ..CylinderParams::default()
+        };
+        let mut face = lone(
+            params.balanced_state(0.0),
+            CylinderDisturbance::default(),
+            params,
+            10,
+        );
         for k in 0..5000 {
             face.step(&[0.0], f64::from(k) * 1e-3).expect("step");
         }
@@ -262,39 +365,89 @@ mod tests {
         for k in 0..5000 {
             face.step(&[0.0], f64::from(k) * 1e-3).expect("step");
         }
-        let bound = params.leakage_m3_per_s_pa * (start.rod_pressure_pa - start.cap_pressure_pa) / params.annulus_area_m2 * 5.0;
-        assert!(face.states()[0].position_m.abs() <= bound, "{} > {bound}", face.states()[0].position_m);
+        let bound = params.leakage_m3_per_s_pa * (start.rod_pressure_pa - start.cap_pressure_pa)
+            / params.annulus_area_m2
+            * 5.0;
+        assert!(
+            face.states()[0].position_m.abs() <= bound,
+            "{} > {bound}",
+            face.states()[0].position_m
+        );
     }
 
     #[test]
     fn coupling_is_equal_and_opposite_and_absent_for_a_uniform_face() {
         let params = CylinderParams::default();
-        let coupling = CouplingParams { stiffness_n_per_m: 1e6, clearance_m: 0.01, damping_n_s_per_m: 1e3 };
+        let coupling = CouplingParams {
+            stiffness_n_per_m: 1e6,
+            clearance_m: 0.01,
+            damping_n_s_per_m: 1e3,
+        };
         let mut states = vec![params.balanced_state(0.05); 3];
-        let face = Face::new(params, coupling, vec![CylinderDisturbance::default(); 3], states.clone(), 1e-3, 10).expect("face");
-        assert!(face.observe(&[0.0; 3], 0.0).iter().all(|o| o.coupling_force_n == 0.0));
+        let face = Face::new(
+            params,
+            coupling,
+            vec![CylinderDisturbance::default(); 3],
+            states.clone(),
+            1e-3,
+            10,
+        )
+        .expect("face");
+        assert!(
+            face.observe(&[0.0; 3], 0.0)
+                .iter()
+                .all(|o| o.coupling_force_n == 0.0)
+        );
         states[1].position_m = 0.1;
-        let face = Face::new(params, coupling, vec![CylinderDisturbance::default(); 3], states, 1e-3, 10).expect("face");
+        let face = Face::new(
+            params,
+            coupling,
+            vec![CylinderDisturbance::default(); 3],
+            states,
+            1e-3,
+            10,
+        )
+        .expect("face");
         let obs = face.observe(&[0.0; 3], 0.0);
         let total: f64 = obs.iter().map(|o| o.coupling_force_n).sum();
         assert!(total.abs() < 1e-9, "net coupling force {total}");
-        assert!(obs[1].coupling_force_n > 0.0 && obs[0].coupling_force_n < 0.0 && obs[2].coupling_force_n < 0.0);
+        assert!(
+            obs[1].coupling_force_n > 0.0
+                && obs[0].coupling_force_n < 0.0
+                && obs[2].coupling_force_n < 0.0
+        );
     }
 
     #[test]
     fn observed_jerk_matches_a_finite_difference_of_acceleration() {
         let params = CylinderParams::default();
-        let mut face = lone(params.unbalanced_state(0.0), CylinderDisturbance::paper_sine(), params, 10);
+        let mut face = lone(
+            params.unbalanced_state(0.0),
+            CylinderDisturbance::paper_sine(),
+            params,
+            10,
+        );
         for k in 0..300 {
             face.step(&[0.3], f64::from(k) * 1e-3).expect("step");
         }
         let t = 0.3;
         let before = face.observe(&[0.3], t)[0];
-        let mut fine = Face { substeps: 1000, ..face.clone() };
-        fine.dt_control_s = 1e-6;
+        let mut fine = Face::new(
+            params,
+            CouplingParams::default(),
+            vec![CylinderDisturbance::paper_sine()],
+            face.states().to_vec(),
+            1e-6,
+            10,
+        )
+        .expect("face");
         fine.step(&[0.3], t).expect("step");
         let after = fine.observe(&[0.3], t + 1e-6)[0];
         let fd = (after.acceleration_mps2 - before.acceleration_mps2) / 1e-6;
-        assert!((fd - before.jerk_mps3).abs() < 1e-3 * before.jerk_mps3.abs().max(1.0), "fd {fd} vs {}", before.jerk_mps3);
+        assert!(
+            (fd - before.jerk_mps3).abs() < 1e-3 * before.jerk_mps3.abs().max(1.0),
+            "fd {fd} vs {}",
+            before.jerk_mps3
+        );
     }
 }

@@ -23,7 +23,14 @@ fn splitmix64(state: &mut u64) -> u64 {
 impl Rng {
     pub fn new(seed: u64) -> Self {
         let mut sm = seed;
-        Self { s: [splitmix64(&mut sm), splitmix64(&mut sm), splitmix64(&mut sm), splitmix64(&mut sm)] }
+        Self {
+            s: [
+                splitmix64(&mut sm),
+                splitmix64(&mut sm),
+                splitmix64(&mut sm),
+                splitmix64(&mut sm),
+            ],
+        }
     }
 
     /// An independent stream for one consumer (a support's sensor, a preset's loads), so adding
@@ -35,7 +42,9 @@ impl Rng {
     }
 
     pub fn next_u64(&mut self) -> u64 {
-        let result = (self.s[0].wrapping_add(self.s[3])).rotate_left(23).wrapping_add(self.s[0]);
+        let result = (self.s[0].wrapping_add(self.s[3]))
+            .rotate_left(23)
+            .wrapping_add(self.s[0]);
         let t = self.s[1] << 17;
         self.s[2] ^= self.s[0];
         self.s[3] ^= self.s[1];
@@ -76,8 +85,16 @@ pub struct SensorModel {
 
 impl SensorModel {
     pub fn measure(&self, position_m: f64, rng: &mut Rng) -> f64 {
-        let noisy = if self.noise_sigma_m > 0.0 { position_m + self.noise_sigma_m * rng.gaussian() } else { position_m };
-        if self.quantum_m > 0.0 { (noisy / self.quantum_m).round() * self.quantum_m } else { noisy }
+        let noisy = if self.noise_sigma_m > 0.0 {
+            position_m + self.noise_sigma_m * rng.gaussian()
+        } else {
+            position_m
+        };
+        if self.quantum_m > 0.0 {
+            (noisy / self.quantum_m).round() * self.quantum_m
+        } else {
+            noisy
+        }
     }
 }
 
@@ -103,16 +120,28 @@ mod tests {
 
     #[test]
     fn streams_are_reproducible_and_distinct() {
-        let a: Vec<u64> = (0..4).map(|_| 0).scan(Rng::for_stream(1, 2), |r, _: u64| Some(r.next_u64())).collect();
-        let b: Vec<u64> = (0..4).map(|_| 0).scan(Rng::for_stream(1, 2), |r, _: u64| Some(r.next_u64())).collect();
-        let c: Vec<u64> = (0..4).map(|_| 0).scan(Rng::for_stream(1, 3), |r, _: u64| Some(r.next_u64())).collect();
+        let a: Vec<u64> = (0..4)
+            .map(|_| 0)
+            .scan(Rng::for_stream(1, 2), |r, _: u64| Some(r.next_u64()))
+            .collect();
+        let b: Vec<u64> = (0..4)
+            .map(|_| 0)
+            .scan(Rng::for_stream(1, 2), |r, _: u64| Some(r.next_u64()))
+            .collect();
+        let c: Vec<u64> = (0..4)
+            .map(|_| 0)
+            .scan(Rng::for_stream(1, 3), |r, _: u64| Some(r.next_u64()))
+            .collect();
         assert_eq!(a, b);
         assert_ne!(a, c);
     }
 
     #[test]
     fn quantisation_rounds_to_the_resolution() {
-        let s = SensorModel { noise_sigma_m: 0.0, quantum_m: 1e-4 };
+        let s = SensorModel {
+            noise_sigma_m: 0.0,
+            quantum_m: 1e-4,
+        };
         let mut rng = Rng::new(0);
         assert!((s.measure(0.012_34, &mut rng) - 0.0123).abs() < 1e-12);
     }

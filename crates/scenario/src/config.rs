@@ -1,8 +1,8 @@
 //! The config schema. A run is this file plus its seed (which it contains). Every section
 //! rejects unknown keys; [`Config::validate`] checks ranges and names the offending field.
 
-use control::{NnocTuning, PiTuning, Trajectory};
 use control::backstepping::Cooperation;
+use control::{NnocTuning, PiTuning, Trajectory};
 use hydraulics::{CouplingParams, CylinderDisturbance, CylinderParams, SensorModel, Waveform};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -53,7 +53,11 @@ pub struct FaceConfig {
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum Schedule {
     /// Every support follows y_d = A sin(ωt)(1 − exp(−c t²)) (Section 4.1).
-    Sine { amplitude_m: f64, omega_rad_s: f64, ramp_per_s2: f64 },
+    Sine {
+        amplitude_m: f64,
+        omega_rad_s: f64,
+        ramp_per_s2: f64,
+    },
     /// Support j pushes `stroke_m` over `push_duration_s`, starting at
     /// `first_start_s + j·interval_s`; idle (u = 0) before and after.
     Push {
@@ -161,7 +165,10 @@ pub enum ConfigError {
 }
 
 fn invalid(field: &str, message: impl Into<String>) -> ConfigError {
-    ConfigError::Invalid { field: field.to_owned(), message: message.into() }
+    ConfigError::Invalid {
+        field: field.to_owned(),
+        message: message.into(),
+    }
 }
 
 /// A config that passed [`Config::validate`]; the only kind the engine and services accept.
@@ -207,8 +214,22 @@ impl ValidConfig {
     /// The desired trajectory of support j.
     pub fn trajectory(&self, support: usize) -> Trajectory {
         match self.schedule {
-            Schedule::Sine { amplitude_m, omega_rad_s, ramp_per_s2 } => Trajectory::Sine { amplitude_m, omega_rad_s, ramp_per_s2 },
-            Schedule::Push { stroke_m, push_duration_s, first_start_s, interval_s, .. } => Trajectory::Push {
+            Schedule::Sine {
+                amplitude_m,
+                omega_rad_s,
+                ramp_per_s2,
+            } => Trajectory::Sine {
+                amplitude_m,
+                omega_rad_s,
+                ramp_per_s2,
+            },
+            Schedule::Push {
+                stroke_m,
+                push_duration_s,
+                first_start_s,
+                interval_s,
+                ..
+            } => Trajectory::Push {
                 origin_m: self.start.position_m,
                 stroke_m,
                 start_s: first_start_s + support as f64 * interval_s,
@@ -298,39 +319,86 @@ impl Config {
     pub fn validate(self) -> Result<ValidConfig, ConfigError> {
         let c = &self;
         let positive = |field: &str, v: f64| {
-            if v.is_finite() && v > 0.0 { Ok(()) } else { Err(invalid(field, format!("must be a positive finite number, got {v}"))) }
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(invalid(
+                    field,
+                    format!("must be a positive finite number, got {v}"),
+                ))
+            }
         };
         let non_negative = |field: &str, v: f64| {
-            if v.is_finite() && v >= 0.0 { Ok(()) } else { Err(invalid(field, format!("must be a finite number >= 0, got {v}"))) }
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(invalid(
+                    field,
+                    format!("must be a finite number >= 0, got {v}"),
+                ))
+            }
         };
-        let finite = |field: &str, v: f64| if v.is_finite() { Ok(()) } else { Err(invalid(field, format!("must be finite, got {v}"))) };
+        let finite = |field: &str, v: f64| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(invalid(field, format!("must be finite, got {v}")))
+            }
+        };
 
         positive("timing.dt_control_s", c.timing.dt_control_s)?;
         if c.timing.dt_control_s > 0.1 {
-            return Err(invalid("timing.dt_control_s", format!("{} s is not a control period (at most 0.1 s)", c.timing.dt_control_s)));
+            return Err(invalid(
+                "timing.dt_control_s",
+                format!(
+                    "{} s is not a control period (at most 0.1 s)",
+                    c.timing.dt_control_s
+                ),
+            ));
         }
         if c.timing.substeps == 0 || c.timing.substeps > 10_000 {
-            return Err(invalid("timing.substeps", format!("must be in 1..=10000, got {}", c.timing.substeps)));
+            return Err(invalid(
+                "timing.substeps",
+                format!("must be in 1..=10000, got {}", c.timing.substeps),
+            ));
         }
         positive("timing.duration_s", c.timing.duration_s)?;
         let ticks = c.timing.duration_s / c.timing.dt_control_s;
         if ticks > 1e10 {
-            return Err(invalid("timing.duration_s", format!("{ticks:.0} ticks is more than this simulator runs (1e10)")));
+            return Err(invalid(
+                "timing.duration_s",
+                format!("{ticks:.0} ticks is more than this simulator runs (1e10)"),
+            ));
         }
         if ticks.round() < 1.0 {
-            return Err(invalid("timing.duration_s", "shorter than one control tick"));
+            return Err(invalid(
+                "timing.duration_s",
+                "shorter than one control tick",
+            ));
         }
 
         if c.face.max_supports == 0 || c.face.max_supports > SUPPORTS_CEILING {
-            return Err(invalid("face.max_supports", format!("must be in 1..={SUPPORTS_CEILING}, got {}", c.face.max_supports)));
+            return Err(invalid(
+                "face.max_supports",
+                format!(
+                    "must be in 1..={SUPPORTS_CEILING}, got {}",
+                    c.face.max_supports
+                ),
+            ));
         }
         if c.face.supports == 0 {
-            return Err(invalid("face.supports", "a face needs at least one support (N >= 1)"));
+            return Err(invalid(
+                "face.supports",
+                "a face needs at least one support (N >= 1)",
+            ));
         }
         if c.face.supports > c.face.max_supports {
             return Err(invalid(
                 "face.supports",
-                format!("N = {} exceeds face.max_supports = {}; raise max_supports (and the deployment's limits) first", c.face.supports, c.face.max_supports),
+                format!(
+                    "N = {} exceeds face.max_supports = {}; raise max_supports (and the deployment's limits) first",
+                    c.face.supports, c.face.max_supports
+                ),
             ));
         }
 
@@ -352,16 +420,28 @@ impl Config {
             positive(f, v)?;
         }
         non_negative("cylinder.return_pressure_pa", p.return_pressure_pa)?;
-        non_negative("cylinder.viscous_friction_n_s_per_m", p.viscous_friction_n_s_per_m)?;
+        non_negative(
+            "cylinder.viscous_friction_n_s_per_m",
+            p.viscous_friction_n_s_per_m,
+        )?;
         non_negative("cylinder.leakage_m3_per_s_pa", p.leakage_m3_per_s_pa)?;
         if p.annulus_area_m2 >= p.piston_area_m2 {
-            return Err(invalid("cylinder.annulus_area_m2", "must be smaller than piston_area_m2 (a single-rod cylinder)"));
+            return Err(invalid(
+                "cylinder.annulus_area_m2",
+                "must be smaller than piston_area_m2 (a single-rod cylinder)",
+            ));
         }
         if p.return_pressure_pa >= p.supply_pressure_pa {
-            return Err(invalid("cylinder.return_pressure_pa", "must be below supply_pressure_pa"));
+            return Err(invalid(
+                "cylinder.return_pressure_pa",
+                "must be below supply_pressure_pa",
+            ));
         }
         if p.relief_pressure_pa < p.supply_pressure_pa {
-            return Err(invalid("cylinder.relief_pressure_pa", "must be at least supply_pressure_pa"));
+            return Err(invalid(
+                "cylinder.relief_pressure_pa",
+                "must be at least supply_pressure_pa",
+            ));
         }
 
         let k = &c.coupling;
@@ -372,30 +452,62 @@ impl Config {
         non_negative("sensor.noise_sigma_m", c.sensor.noise_sigma_m)?;
         non_negative("sensor.quantum_m", c.sensor.quantum_m)?;
         if c.sensor.noise_sigma_m > 0.01 {
-            return Err(invalid("sensor.noise_sigma_m", format!("{} m of noise is not a position sensor (at most 0.01 m)", c.sensor.noise_sigma_m)));
+            return Err(invalid(
+                "sensor.noise_sigma_m",
+                format!(
+                    "{} m of noise is not a position sensor (at most 0.01 m)",
+                    c.sensor.noise_sigma_m
+                ),
+            ));
         }
 
         finite("start.position_m", c.start.position_m)?;
         if c.start.position_m.abs() > p.half_stroke_m {
-            return Err(invalid("start.position_m", format!("{} m is beyond the stroke (±{} m)", c.start.position_m, p.half_stroke_m)));
+            return Err(invalid(
+                "start.position_m",
+                format!(
+                    "{} m is beyond the stroke (±{} m)",
+                    c.start.position_m, p.half_stroke_m
+                ),
+            ));
         }
 
         match c.schedule {
-            Schedule::Sine { amplitude_m, omega_rad_s, ramp_per_s2 } => {
+            Schedule::Sine {
+                amplitude_m,
+                omega_rad_s,
+                ramp_per_s2,
+            } => {
                 non_negative("schedule.amplitude_m", amplitude_m)?;
                 non_negative("schedule.omega_rad_s", omega_rad_s)?;
                 non_negative("schedule.ramp_per_s2", ramp_per_s2)?;
                 if c.start.position_m.abs() + amplitude_m > p.half_stroke_m {
-                    return Err(invalid("schedule.amplitude_m", format!("{amplitude_m} m about {} m leaves the stroke (±{} m)", c.start.position_m, p.half_stroke_m)));
+                    return Err(invalid(
+                        "schedule.amplitude_m",
+                        format!(
+                            "{amplitude_m} m about {} m leaves the stroke (±{} m)",
+                            c.start.position_m, p.half_stroke_m
+                        ),
+                    ));
                 }
             }
-            Schedule::Push { stroke_m, push_duration_s, first_start_s, interval_s, allow_overlap, settle_s } => {
+            Schedule::Push {
+                stroke_m,
+                push_duration_s,
+                first_start_s,
+                interval_s,
+                allow_overlap,
+                settle_s,
+            } => {
                 finite("schedule.stroke_m", stroke_m)?;
                 let end = c.start.position_m + stroke_m;
                 if end.abs() > p.half_stroke_m {
                     return Err(invalid(
                         "schedule.stroke_m",
-                        format!("a push of {stroke_m} m from {} m ends at {end} m, beyond the cylinder's travel (±{} m)", c.start.position_m, p.half_stroke_m),
+                        format!(
+                            "a push of {stroke_m} m from {} m ends at {end} m, beyond the cylinder's travel (±{} m)",
+                            c.start.position_m, p.half_stroke_m
+                        ),
                     ));
                 }
                 positive("schedule.push_duration_s", push_duration_s)?;
@@ -405,7 +517,9 @@ impl Config {
                 if !allow_overlap && c.face.supports > 1 && interval_s < push_duration_s {
                     return Err(invalid(
                         "schedule.interval_s",
-                        format!("{interval_s} s between starts overlaps pushes of {push_duration_s} s, and this schedule forbids overlap (allow_overlap = false)"),
+                        format!(
+                            "{interval_s} s between starts overlaps pushes of {push_duration_s} s, and this schedule forbids overlap (allow_overlap = false)"
+                        ),
                     ));
                 }
             }
@@ -413,7 +527,10 @@ impl Config {
 
         let d = &c.disturbance;
         if !d.common.is_finite() {
-            return Err(invalid("disturbance.common", "every waveform field must be finite"));
+            return Err(invalid(
+                "disturbance.common",
+                "every waveform field must be finite",
+            ));
         }
         let r = &d.random_load;
         non_negative("disturbance.random_load.offset_max_n", r.offset_max_n)?;
@@ -421,7 +538,10 @@ impl Config {
         non_negative("disturbance.random_load.omega_min_rad_s", r.omega_min_rad_s)?;
         non_negative("disturbance.random_load.omega_max_rad_s", r.omega_max_rad_s)?;
         if r.omega_max_rad_s < r.omega_min_rad_s {
-            return Err(invalid("disturbance.random_load.omega_max_rad_s", "must be >= omega_min_rad_s"));
+            return Err(invalid(
+                "disturbance.random_load.omega_max_rad_s",
+                "must be >= omega_min_rad_s",
+            ));
         }
 
         validate_nnoc(&c.controller.nnoc)?;
@@ -429,30 +549,45 @@ impl Config {
         non_negative("controller.pi.kp_v_per_m", pi.kp_v_per_m)?;
         non_negative("controller.pi.ki_v_per_m_s", pi.ki_v_per_m_s)?;
         positive("controller.pi.command_limit_v", pi.command_limit_v)?;
-        if let Some(named) = c.controller.tuning.tuning() {
-            if named != c.controller.nnoc {
-                return Err(invalid(
-                    "controller.tuning",
-                    format!("the `controller.nnoc` table differs from the named tuning `{:?}`; set tuning = \"custom\" to use edited gains", c.controller.tuning).to_lowercase(),
-                ));
-            }
+        if let Some(named) = c.controller.tuning.tuning()
+            && named != c.controller.nnoc
+        {
+            return Err(invalid(
+                "controller.tuning",
+                format!(
+                    "the `controller.nnoc` table differs from the named tuning `{}`; set tuning = \"custom\" to use edited gains",
+                    if c.controller.tuning == TuningName::Paper {
+                        "paper"
+                    } else {
+                        "robust"
+                    }
+                ),
+            ));
         }
 
         finite("cooperation.beta", c.cooperation.beta)?;
         finite("cooperation.gamma", c.cooperation.gamma)?;
-        if !(0.0..=10.0).contains(&c.cooperation.beta) || !(0.0..=10.0).contains(&c.cooperation.gamma) {
+        if !(0.0..=10.0).contains(&c.cooperation.beta)
+            || !(0.0..=10.0).contains(&c.cooperation.gamma)
+        {
             return Err(invalid("cooperation", "beta and gamma must be in [0, 10]"));
         }
 
         if c.record.every == 0 {
-            return Err(invalid("record.every", "must be >= 1 (1 records every tick)"));
+            return Err(invalid(
+                "record.every",
+                "must be >= 1 (1 records every tick)",
+            ));
         }
 
         let canonical = self.to_toml();
         let digest = Sha256::digest(canonical.as_bytes());
         let mut first = [0u8; 8];
         first.copy_from_slice(&digest[..8]);
-        Ok(ValidConfig { config: self, fingerprint: u64::from_be_bytes(first) })
+        Ok(ValidConfig {
+            config: self,
+            fingerprint: u64::from_be_bytes(first),
+        })
     }
 }
 
@@ -460,13 +595,22 @@ fn validate_nnoc(t: &NnocTuning) -> Result<(), ConfigError> {
     let all_finite = |xs: &[f64]| xs.iter().all(|x| x.is_finite());
     let o = &t.observer;
     if !all_finite(&o.lambda) || o.lambda.iter().any(|&l| l <= 0.0) {
-        return Err(invalid("controller.nnoc.observer.lambda", "every gain must be positive and finite"));
+        return Err(invalid(
+            "controller.nnoc.observer.lambda",
+            "every gain must be positive and finite",
+        ));
     }
     if !(o.lipschitz.is_finite() && o.lipschitz > 0.0) {
-        return Err(invalid("controller.nnoc.observer.lipschitz", "must be positive and finite"));
+        return Err(invalid(
+            "controller.nnoc.observer.lipschitz",
+            "must be positive and finite",
+        ));
     }
     if o.input_injection && o.form != control::HosmoForm::LivneLevant {
-        return Err(invalid("controller.nnoc.observer.input_injection", "needs form = \"livne-levant\""));
+        return Err(invalid(
+            "controller.nnoc.observer.input_injection",
+            "needs form = \"livne-levant\"",
+        ));
     }
     let n = &t.nndo;
     if !all_finite(&n.centres) {
@@ -474,29 +618,54 @@ fn validate_nnoc(t: &NnocTuning) -> Result<(), ConfigError> {
     }
     for (f, v) in [("width", n.width)] {
         if !(v.is_finite() && v > 0.0) {
-            return Err(invalid(&format!("controller.nnoc.nndo.{f}"), "must be positive and finite"));
+            return Err(invalid(
+                &format!("controller.nnoc.nndo.{f}"),
+                "must be positive and finite",
+            ));
         }
     }
-    for (f, v) in [("learning_rate", n.learning_rate), ("leakage_per_s", n.leakage_per_s), ("weight_limit", n.weight_limit)] {
+    for (f, v) in [
+        ("learning_rate", n.learning_rate),
+        ("leakage_per_s", n.leakage_per_s),
+        ("weight_limit", n.weight_limit),
+    ] {
         if !(v.is_finite() && v >= 0.0) {
-            return Err(invalid(&format!("controller.nnoc.nndo.{f}"), "must be finite and >= 0"));
+            return Err(invalid(
+                &format!("controller.nnoc.nndo.{f}"),
+                "must be finite and >= 0",
+            ));
         }
     }
     let l = &t.law;
     if !all_finite(&l.k) || l.k.iter().any(|&k| k <= 0.0) {
-        return Err(invalid("controller.nnoc.law.k", "k1, k2, k3 must be positive and finite"));
+        return Err(invalid(
+            "controller.nnoc.law.k",
+            "k1, k2, k3 must be positive and finite",
+        ));
     }
     if !(l.switching_gain.is_finite() && l.switching_gain >= 0.0) {
-        return Err(invalid("controller.nnoc.law.switching_gain", "must be finite and >= 0"));
+        return Err(invalid(
+            "controller.nnoc.law.switching_gain",
+            "must be finite and >= 0",
+        ));
     }
     if !(l.boundary_layer.is_finite() && l.boundary_layer >= 0.0) {
-        return Err(invalid("controller.nnoc.law.boundary_layer", "must be finite and >= 0"));
+        return Err(invalid(
+            "controller.nnoc.law.boundary_layer",
+            "must be finite and >= 0",
+        ));
     }
     if !(t.nominal_input_gain.is_finite() && t.nominal_input_gain > 0.0) {
-        return Err(invalid("controller.nnoc.nominal_input_gain", "must be positive and finite"));
+        return Err(invalid(
+            "controller.nnoc.nominal_input_gain",
+            "must be positive and finite",
+        ));
     }
     if !(t.command_limit_v.is_finite() && t.command_limit_v > 0.0) {
-        return Err(invalid("controller.nnoc.command_limit_v", "must be positive and finite"));
+        return Err(invalid(
+            "controller.nnoc.command_limit_v",
+            "must be positive and finite",
+        ));
     }
     Ok(())
 }

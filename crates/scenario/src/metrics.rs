@@ -33,7 +33,11 @@ impl Stats {
     }
     /// Population standard deviation.
     pub fn std(&self) -> f64 {
-        if self.count == 0 { 0.0 } else { (self.m2 / self.count as f64).sqrt() }
+        if self.count == 0 {
+            0.0
+        } else {
+            (self.m2 / self.count as f64).sqrt()
+        }
     }
 }
 
@@ -93,7 +97,12 @@ impl Metrics {
     /// controllers with an observer.
     pub fn new(windows: Vec<(f64, f64)>, with_estimation: bool) -> Self {
         let n = windows.len();
-        Self { windows, with_estimation, supports: vec![SupportAccumulator::default(); n], face: FaceMetrics::default() }
+        Self {
+            windows,
+            with_estimation,
+            supports: vec![SupportAccumulator::default(); n],
+            face: FaceMetrics::default(),
+        }
     }
 
     /// One tick: `rows[j]` for support j, `saturated[j]` whether its command was limited.
@@ -136,7 +145,13 @@ impl Metrics {
         self.supports
             .iter()
             .enumerate()
-            .map(|(support, a)| Tracking { support, ae_mm: a.error.mean(), me_mm: a.error.max(), se_mm: a.error.std(), final_mm: a.last_error_mm })
+            .map(|(support, a)| Tracking {
+                support,
+                ae_mm: a.error.mean(),
+                me_mm: a.error.max(),
+                se_mm: a.error.std(),
+                final_mm: a.last_error_mm,
+            })
             .collect()
     }
 
@@ -151,7 +166,11 @@ impl Metrics {
                     accel_mae_m_s2: a.accel.mean(),
                     phi_mae: a.phi_error.mean(),
                     phi_max: a.phi_error.max(),
-                    phi_rel_pct: if a.phi_magnitude.mean() > 0.0 { 100.0 * a.phi_error.mean() / a.phi_magnitude.mean() } else { 0.0 },
+                    phi_rel_pct: if a.phi_magnitude.mean() > 0.0 {
+                        100.0 * a.phi_error.mean() / a.phi_magnitude.mean()
+                    } else {
+                        0.0
+                    },
                 })
                 .collect()
         })
@@ -161,15 +180,34 @@ impl Metrics {
     pub fn saturation_pct(&self) -> Vec<f64> {
         self.supports
             .iter()
-            .map(|a| if a.ticks_after_first_second == 0 { 0.0 } else { 100.0 * a.saturated_ticks as f64 / a.ticks_after_first_second as f64 })
+            .map(|a| {
+                if a.ticks_after_first_second == 0 {
+                    0.0
+                } else {
+                    100.0 * a.saturated_ticks as f64 / a.ticks_after_first_second as f64
+                }
+            })
             .collect()
     }
 
     /// Face metrics, with the final straightness from the final positions.
     pub fn face(&self, final_positions_m: &[f64]) -> FaceMetrics {
-        let lo = final_positions_m.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = final_positions_m.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        FaceMetrics { straightness_final_mm: if final_positions_m.is_empty() { 0.0 } else { (hi - lo) * 1e3 }, ..self.face }
+        let lo = final_positions_m
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        let hi = final_positions_m
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        FaceMetrics {
+            straightness_final_mm: if final_positions_m.is_empty() {
+                0.0
+            } else {
+                (hi - lo) * 1e3
+            },
+            ..self.face
+        }
     }
 }
 
@@ -181,9 +219,23 @@ mod tests {
     fn indexes_follow_eqs_29_to_31() {
         let mut m = Metrics::new(vec![(0.0, 10.0)], false);
         for (k, e) in [1e-3, -3e-3, 2e-3].iter().enumerate() {
-            m.record(&[TraceRow { t_s: k as f64, y_m: *e, ..TraceRow::default() }], &[false]);
+            m.record(
+                &[TraceRow {
+                    t_s: k as f64,
+                    y_m: *e,
+                    ..TraceRow::default()
+                }],
+                &[false],
+            );
         }
-        m.record(&[TraceRow { t_s: 11.0, y_m: 1.0, ..TraceRow::default() }], &[false]); // outside
+        m.record(
+            &[TraceRow {
+                t_s: 11.0,
+                y_m: 1.0,
+                ..TraceRow::default()
+            }],
+            &[false],
+        ); // outside
         let t = m.tracking()[0];
         assert!((t.ae_mm - 2.0).abs() < 1e-12);
         assert!((t.me_mm - 3.0).abs() < 1e-12);

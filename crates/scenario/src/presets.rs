@@ -5,7 +5,8 @@ use control::{NnocTuning, PiTuning};
 use hydraulics::{CouplingParams, CylinderDisturbance, CylinderParams, SensorModel};
 
 use crate::config::{
-    Config, ControllerConfig, ControllerKind, DisturbanceConfig, FaceConfig, RandomLoad, Record, Schedule, Start, StartKind, Timing, TuningName,
+    Config, ControllerConfig, ControllerKind, DisturbanceConfig, FaceConfig, RandomLoad, Record,
+    Schedule, Start, StartKind, Timing, TuningName,
 };
 
 pub const NAMES: [&str; 3] = ["paper-sine", "paper-rig", "face"];
@@ -13,7 +14,10 @@ pub const NAMES: [&str; 3] = ["paper-sine", "paper-rig", "face"];
 pub const DEFAULT: &str = "paper-sine";
 
 /// Default cooperation weights (justified in the README's cooperation section).
-pub const DEFAULT_COOPERATION: Cooperation = Cooperation { beta: 0.5, gamma: 0.5 };
+pub const DEFAULT_COOPERATION: Cooperation = Cooperation {
+    beta: 0.5,
+    gamma: 0.5,
+};
 
 pub fn by_name(name: &str) -> Option<Config> {
     match name {
@@ -29,8 +33,17 @@ pub fn by_name(name: &str) -> Option<Config> {
 pub fn natural_duration_s(schedule: &Schedule, supports: usize) -> f64 {
     match *schedule {
         Schedule::Sine { .. } => 40.0,
-        Schedule::Push { push_duration_s, first_start_s, interval_s, settle_s, .. } => {
-            first_start_s + supports.saturating_sub(1) as f64 * interval_s + push_duration_s + settle_s
+        Schedule::Push {
+            push_duration_s,
+            first_start_s,
+            interval_s,
+            settle_s,
+            ..
+        } => {
+            first_start_s
+                + supports.saturating_sub(1) as f64 * interval_s
+                + push_duration_s
+                + settle_s
         }
     }
 }
@@ -39,15 +52,33 @@ fn base(preset: &str, supports: usize, schedule: Schedule) -> Config {
     Config {
         preset: preset.to_owned(),
         seed: 1,
-        timing: Timing { dt_control_s: 1e-3, substeps: 10, duration_s: natural_duration_s(&schedule, supports) },
-        face: FaceConfig { supports, max_supports: 1024 },
+        timing: Timing {
+            dt_control_s: 1e-3,
+            substeps: 10,
+            duration_s: natural_duration_s(&schedule, supports),
+        },
+        face: FaceConfig {
+            supports,
+            max_supports: 1024,
+        },
         schedule,
-        start: Start { kind: StartKind::Balanced, position_m: 0.0 },
+        start: Start {
+            kind: StartKind::Balanced,
+            position_m: 0.0,
+        },
         cylinder: CylinderParams::default(),
         coupling: CouplingParams::default(),
         sensor: SensorModel::default(),
-        disturbance: DisturbanceConfig { common: CylinderDisturbance::default(), random_load: RandomLoad::default() },
-        controller: ControllerConfig { kind: ControllerKind::Nnoc, tuning: TuningName::Robust, nnoc: NnocTuning::robust(), pi: PiTuning::default() },
+        disturbance: DisturbanceConfig {
+            common: CylinderDisturbance::default(),
+            random_load: RandomLoad::default(),
+        },
+        controller: ControllerConfig {
+            kind: ControllerKind::Nnoc,
+            tuning: TuningName::Robust,
+            nnoc: NnocTuning::robust(),
+            pi: PiTuning::default(),
+        },
         cooperation: DEFAULT_COOPERATION,
         record: Record { every: 1 },
     }
@@ -56,7 +87,11 @@ fn base(preset: &str, supports: usize, schedule: Schedule) -> Config {
 /// Section 4.1: one cylinder on 0.2 sin(0.125πt)(1 − exp(−0.01t²)) m for 40 s, with
 /// F_d = 1000 sin(0.2πt) N and Δ1 = Δ2 = 100 sin t Pa/s.
 pub fn paper_sine() -> Config {
-    let schedule = Schedule::Sine { amplitude_m: 0.2, omega_rad_s: 0.125 * std::f64::consts::PI, ramp_per_s2: 0.01 };
+    let schedule = Schedule::Sine {
+        amplitude_m: 0.2,
+        omega_rad_s: 0.125 * std::f64::consts::PI,
+        ramp_per_s2: 0.01,
+    };
     let mut c = base("paper-sine", 1, schedule);
     c.disturbance.common = CylinderDisturbance::paper_sine();
     c
@@ -65,23 +100,61 @@ pub fn paper_sine() -> Config {
 /// Section 4.2 in simulation: three cylinders push 100 mm in 4 s each, starting 1 s apart, with
 /// sensor noise and seeded per-cylinder loads; rig-scale pan coupling.
 pub fn paper_rig() -> Config {
-    let schedule = Schedule::Push { stroke_m: 0.1, push_duration_s: 4.0, first_start_s: 1.0, interval_s: 1.0, allow_overlap: true, settle_s: 2.0 };
+    let schedule = Schedule::Push {
+        stroke_m: 0.1,
+        push_duration_s: 4.0,
+        first_start_s: 1.0,
+        interval_s: 1.0,
+        allow_overlap: true,
+        settle_s: 2.0,
+    };
     let mut c = base("paper-rig", 3, schedule);
-    c.coupling = CouplingParams { stiffness_n_per_m: 1e5, clearance_m: 0.01, damping_n_s_per_m: 2e3 };
-    c.sensor = SensorModel { noise_sigma_m: 10e-6, quantum_m: 1e-6 };
+    c.coupling = CouplingParams {
+        stiffness_n_per_m: 1e5,
+        clearance_m: 0.01,
+        damping_n_s_per_m: 2e3,
+    };
+    c.sensor = SensorModel {
+        noise_sigma_m: 10e-6,
+        quantum_m: 1e-6,
+    };
     c.disturbance.common.cap_uncertainty_pa_s = hydraulics::Waveform::sine(100.0, 1.0);
     c.disturbance.common.rod_uncertainty_pa_s = hydraulics::Waveform::sine(100.0, 1.0);
-    c.disturbance.random_load = RandomLoad { offset_max_n: 500.0, amplitude_max_n: 500.0, omega_min_rad_s: 0.5, omega_max_rad_s: 3.0 };
+    c.disturbance.random_load = RandomLoad {
+        offset_max_n: 500.0,
+        amplitude_max_n: 500.0,
+        omega_min_rad_s: 0.5,
+        omega_max_rad_s: 3.0,
+    };
     c
 }
 
 /// A whole face: N = 100 supports pushing in a snake behind the shearer, one every 0.5 s.
 pub fn face() -> Config {
-    let schedule = Schedule::Push { stroke_m: 0.1, push_duration_s: 4.0, first_start_s: 1.0, interval_s: 0.5, allow_overlap: true, settle_s: 1.0 };
+    let schedule = Schedule::Push {
+        stroke_m: 0.1,
+        push_duration_s: 4.0,
+        first_start_s: 1.0,
+        interval_s: 0.5,
+        allow_overlap: true,
+        settle_s: 1.0,
+    };
     let mut c = base("face", 100, schedule);
-    c.coupling = CouplingParams { stiffness_n_per_m: 1e5, clearance_m: 0.01, damping_n_s_per_m: 2e3 };
-    c.sensor = SensorModel { noise_sigma_m: 10e-6, quantum_m: 1e-6 };
-    c.disturbance.random_load = RandomLoad { offset_max_n: 500.0, amplitude_max_n: 500.0, omega_min_rad_s: 0.5, omega_max_rad_s: 3.0 };
+    c.coupling = CouplingParams {
+        stiffness_n_per_m: 1e5,
+        clearance_m: 0.01,
+        damping_n_s_per_m: 2e3,
+    };
+    c.sensor = SensorModel {
+        noise_sigma_m: 10e-6,
+        quantum_m: 1e-6,
+    };
+    c.disturbance.random_load = RandomLoad {
+        offset_max_n: 500.0,
+        amplitude_max_n: 500.0,
+        omega_min_rad_s: 0.5,
+        omega_max_rad_s: 3.0,
+    };
     c.record.every = 10;
     c
 }
@@ -98,7 +171,10 @@ mod tests {
             let back = Config::from_toml(&text).expect("parses");
             assert_eq!(back, c, "{name}");
             let v = c.validate().expect("valid");
-            assert_eq!(back.validate().expect("valid").fingerprint(), v.fingerprint());
+            assert_eq!(
+                back.validate().expect("valid").fingerprint(),
+                v.fingerprint()
+            );
         }
     }
 }

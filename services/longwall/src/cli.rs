@@ -9,7 +9,11 @@ use scenario::config::{ControllerKind, Schedule, StartKind, TuningName};
 use scenario::{Config, ValidConfig, presets};
 
 #[derive(Debug, Parser)]
-#[command(name = "longwall", version, about = "Cooperative position control of longwall push cylinders: simulator and runtime")]
+#[command(
+    name = "longwall",
+    version,
+    about = "Cooperative position control of longwall push cylinders: simulator and runtime"
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -98,11 +102,19 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Sim(args) => crate::sim::run(&args),
         Command::Check { config } => {
-            let text = std::fs::read_to_string(&config).with_context(|| format!("cannot read config file {}", config.display()))?;
+            let text = std::fs::read_to_string(&config)
+                .with_context(|| format!("cannot read config file {}", config.display()))?;
             let valid = Config::from_toml(&text)
                 .and_then(Config::validate)
                 .with_context(|| format!("{} is not a valid longwall config", config.display()))?;
-            println!("{}: valid, preset {}, {} supports, {} ticks, fingerprint {}", config.display(), valid.preset, valid.face.supports, valid.ticks(), valid.fingerprint_hex());
+            println!(
+                "{}: valid, preset {}, {} supports, {} ticks, fingerprint {}",
+                config.display(),
+                valid.preset,
+                valid.face.supports,
+                valid.ticks(),
+                valid.fingerprint_hex()
+            );
             Ok(ExitCode::SUCCESS)
         }
     }
@@ -112,19 +124,28 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
 pub fn resolve_config(args: &ScenarioArgs) -> Result<ValidConfig> {
     let mut config = match (&args.config, &args.preset) {
         (Some(path), preset) => {
-            let text = std::fs::read_to_string(path).with_context(|| format!("cannot read config file {}", path.display()))?;
-            let mut c = Config::from_toml(&text).with_context(|| format!("{} is not a valid longwall config", path.display()))?;
-            if let Some(p) = preset {
-                if *p != c.preset {
-                    bail!("--preset {p} conflicts with the config file's preset `{}`; give one or the other", c.preset);
-                }
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("cannot read config file {}", path.display()))?;
+            let c = Config::from_toml(&text)
+                .with_context(|| format!("{} is not a valid longwall config", path.display()))?;
+            if let Some(p) = preset
+                && *p != c.preset
+            {
+                bail!(
+                    "--preset {p} conflicts with the config file's preset `{}`; give one or the other",
+                    c.preset
+                );
             }
-            c.preset = c.preset.clone();
             c
         }
         (None, preset) => {
             let name = preset.as_deref().unwrap_or(presets::DEFAULT);
-            presets::by_name(name).with_context(|| format!("unknown preset `{name}`; known presets: {}", presets::NAMES.join(", ")))?
+            presets::by_name(name).with_context(|| {
+                format!(
+                    "unknown preset `{name}`; known presets: {}",
+                    presets::NAMES.join(", ")
+                )
+            })?
         }
     };
     if let Some(c) = args.controller {

@@ -12,11 +12,15 @@ pub fn prepare(out: Option<&Path>, label: &str) -> Result<PathBuf> {
     let dir = match out {
         Some(d) => d.to_path_buf(),
         None => {
-            let stamp = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_millis()).unwrap_or(0);
+            let stamp = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map(|d| d.as_millis())
+                .unwrap_or(0);
             PathBuf::from("runs").join(format!("{label}-{stamp}"))
         }
     };
-    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create run directory {}", dir.display()))?;
+    std::fs::create_dir_all(&dir)
+        .with_context(|| format!("cannot create run directory {}", dir.display()))?;
     Ok(dir)
 }
 
@@ -31,8 +35,14 @@ pub struct TraceWriter {
 impl TraceWriter {
     pub fn create(dir: &Path) -> Result<Self> {
         let path = dir.join("trace.csv");
-        let file = File::create(&path).with_context(|| format!("cannot create {}", path.display()))?;
-        let mut w = Self { file: BufWriter::with_capacity(1 << 20, file), hash: Sha256::new(), line: String::with_capacity(4096), path };
+        let file =
+            File::create(&path).with_context(|| format!("cannot create {}", path.display()))?;
+        let mut w = Self {
+            file: BufWriter::with_capacity(1 << 20, file),
+            hash: Sha256::new(),
+            line: String::with_capacity(4096),
+            path,
+        };
         let header = format!("{}\n", scenario::trace::HEADER);
         w.write_bytes(header.as_bytes())?;
         Ok(w)
@@ -51,12 +61,16 @@ impl TraceWriter {
 
     fn write_bytes(&mut self, bytes: &[u8]) -> Result<()> {
         self.hash.update(bytes);
-        self.file.write_all(bytes).with_context(|| format!("cannot write {}", self.path.display()))
+        self.file
+            .write_all(bytes)
+            .with_context(|| format!("cannot write {}", self.path.display()))
     }
 
     /// Flush and return the SHA-256 of everything written, hex.
     pub fn finish(mut self) -> Result<String> {
-        self.file.flush().with_context(|| format!("cannot write {}", self.path.display()))?;
+        self.file
+            .flush()
+            .with_context(|| format!("cannot write {}", self.path.display()))?;
         let digest = self.hash.finalize();
         Ok(digest.iter().map(|b| format!("{b:02x}")).collect())
     }
@@ -68,5 +82,9 @@ pub fn write_text(dir: &Path, name: &str, text: &str) -> Result<()> {
 }
 
 pub fn version() -> String {
-    format!("{} ({})", env!("CARGO_PKG_VERSION"), env!("LONGWALL_GIT_REVISION"))
+    format!(
+        "{} ({})",
+        env!("CARGO_PKG_VERSION"),
+        env!("LONGWALL_GIT_REVISION")
+    )
 }

@@ -17,15 +17,26 @@ pub fn run(args: &SimArgs) -> Result<ExitCode> {
     let config = crate::cli::resolve_config(&args.scenario)?;
     let input = match &args.scenario.input {
         Some(path) => {
-            let text = std::fs::read_to_string(path).with_context(|| format!("cannot read input table {}", path.display()))?;
-            let limit = config.controller.pi.command_limit_v.max(config.controller.nnoc.command_limit_v);
-            Some(InputTable::parse(&text, config.face.supports, limit).with_context(|| format!("input table {} rejected", path.display()))?)
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("cannot read input table {}", path.display()))?;
+            let limit = config
+                .controller
+                .pi
+                .command_limit_v
+                .max(config.controller.nnoc.command_limit_v);
+            Some(
+                InputTable::parse(&text, config.face.supports, limit)
+                    .with_context(|| format!("input table {} rejected", path.display()))?,
+            )
         }
         None => None,
     };
     let controller = controller_label(&config);
     let mut engine = Engine::new(config.clone(), input)?;
-    let dir = rundir::prepare(args.out.as_deref(), &format!("{}-{controller}", config.preset))?;
+    let dir = rundir::prepare(
+        args.out.as_deref(),
+        &format!("{}-{controller}", config.preset),
+    )?;
     rundir::write_text(&dir, "config.toml", &config.to_toml())?;
 
     let stop = Arc::new(AtomicBool::new(false));
@@ -43,7 +54,10 @@ pub fn run(args: &SimArgs) -> Result<ExitCode> {
     let every = config.record.every;
     while !engine.is_done() {
         if stop.load(Ordering::Relaxed) {
-            tracing::warn!(tick = engine.tick(), "interrupted; writing what was computed");
+            tracing::warn!(
+                tick = engine.tick(),
+                "interrupted; writing what was computed"
+            );
             break;
         }
         let k = engine.tick();
@@ -74,16 +88,32 @@ pub fn run(args: &SimArgs) -> Result<ExitCode> {
         estimation: metrics.estimation(),
         face: metrics.face(&engine.final_positions_m()),
         faults: Faults::default(),
-        runtime: Runtime { wall_s, realtime_factor: if wall_s > 0.0 { simulated_s / wall_s } else { 0.0 } },
+        runtime: Runtime {
+            wall_s,
+            realtime_factor: if wall_s > 0.0 {
+                simulated_s / wall_s
+            } else {
+                0.0
+            },
+        },
         saturation_pct: metrics.saturation_pct(),
     };
-    rundir::write_text(&dir, "summary.json", &(serde_json::to_string_pretty(&summary)? + "\n"))?;
+    rundir::write_text(
+        &dir,
+        "summary.json",
+        &(serde_json::to_string_pretty(&summary)? + "\n"),
+    )?;
     if !args.quiet {
         print!("{}", paper::result_table(&summary));
         println!("run directory: {}", dir.display());
     }
     if !complete {
-        eprintln!("run interrupted after {} of {} ticks; {} is marked incomplete", engine.tick(), config.ticks(), dir.display());
+        eprintln!(
+            "run interrupted after {} of {} ticks; {} is marked incomplete",
+            engine.tick(),
+            config.ticks(),
+            dir.display()
+        );
         return Ok(ExitCode::from(130));
     }
     Ok(ExitCode::SUCCESS)

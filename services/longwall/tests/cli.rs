@@ -1,0 +1,297 @@
+//! `longwall sim` and `longwall check` as a user runs them: run directories, reproducibility,
+//! clear refusals of bad input, and a clean stop on Ctrl-C.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn longwall() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_longwall"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("longwall-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    dir
+}
+
+fn run_ok(args: &[&str]) -> Output {
+    let out = longwall().args(args).output().expect("spawn longwall");
+    assert!(
+        out.status.success(),
+        "longwall {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+fn run_err(args: &[&str]) -> String {
+    let out = longwall().args(args).output().expect("spawn longwall");
+    assert!(
+        !out.status.success(),
+        "longwall {args:?} should have failed"
+    );
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary.json"))
+        .expect("json")
+}
+
+#[test]
+fn sim_writes_a_run_directory_that_reproduces_itself() {
+    let root = scratch("reproduce");
+    let first = root.join("first");
+    let out = run_ok(&[
+        "sim",
+        "--preset",
+        "paper-sine",
+        "--duration",
+        "2",
+        "--noise",
+        "1e-5",
+        "--seed",
+        "7",
+        "--out",
+        first.to_str().expect("utf8"),
+    ]);
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        table.contains("paper Ae") && table.contains("0.10"),
+        "table without the paper's figures:\n{table}"
+    );
+    let s = summary(&first);
+    for key in [
+        "preset",
+        "controller",
+        "mode",
+        "seed",
+        "command",
+        "version",
+        "complete",
+        "supports",
+        "ticks",
+        "dt_control_s",
+        "config_fingerprint",
+        "trace_sha256",
+        "tracking",
+        "estimation",
+        "face",
+        "faults",
+        "runtime",
+    ] {
+        assert!(s.get(key).is_some(), "summary.json lacks `{key}`");
+    }
+    assert_eq!(s["mode"], "engine");
+    assert_eq!(s["seed"], 7);
+    assert_eq!(s["complete"], true);
+    assert_eq!(s["ticks"], 2000);
+    let trace = std::fs::read_to_string(first.join("trace.csv")).expect("trace");
+    assert!(trace.starts_with("t_s,support,yd_m,y_m,y_meas_m,v_mps,a_mps2,z1,z2,z3,z4,phi,phi_hat,u_v,p1_pa,p2_pa,fc_n,active\n"));
+    assert_eq!(trace.lines().count(), 2001);
+
+    let again = root.join("again");
+    let config = first.join("config.toml");
+    run_ok(&[
+        "sim",
+        config.to_str().expect("utf8"),
+        "--out",
+        again.to_str().expect("utf8"),
+        "--quiet",
+    ]);
+    assert_eq!(
+        summary(&again)["trace_sha256"],
+        s["trace_sha256"],
+        "config.toml must reproduce the run bit for bit"
+    );
+    assert_eq!(
+        summary(&again)["config_fingerprint"],
+        s["config_fingerprint"]
+    );
+
+    let check = run_ok(&["check", config.to_str().expect("utf8")]);
+    assert!(
+        String::from_utf8_lossy(&check.stdout)
+            .contains(s["config_fingerprint"].as_str().expect("string"))
+    );
+    let _ = std::fs::remove_dir_all(root);
+}
+
+#[test]
+fn bad_configs_are_refused_with_the_field_named() {
+    let root = scratch("badcfg");
+    let good = root.join("good");
+    run_ok(&[
+        "sim",
+        "--preset",
+        "paper-sine",
+        "--duration",
+        "0.01",
+        "--out",
+        good.to_str().expect("utf8"),
+        "--quiet",
+    ]);
+    let text = std::fs::read_to_string(good.join("config.toml")).expect("config");
+    let cases: [(&str, String, &str); 5] = [
+        (
+            "unknown key",
+            text.replace("[timing]\n", "[timing]\ndt_contrl_s = 0.001\n"),
+            "dt_contrl_s",
+        ),
+        (
+            "negative dt",
+            text.replace("dt_control_s = 0.001", "dt_control_s = -0.001"),
+            "timing.dt_control_s",
+        ),
+        (
+            "zero supports",
+            text.replace("supports = 1\n", "supports = 0\n"),
+            "face.supports",
+        ),
+        (
+            "non-finite",
+            text.replace("noise_sigma_m = 0.0", "noise_sigma_m = nan"),
+            "sensor.noise_sigma_m",
+        ),
+        (
+            "too many supports",
+            text.replace("supports = 1\n", "supports = 2000\n"),
+            "max_supports",
+        ),
+    ];
+    for (what, body, needle) in cases {
+        assert_ne!(body, text, "{what}: the edit did not apply");
+        let path = root.join(format!("{}.toml", what.replace(' ', "-")));
+        std::fs::write(&path, body).expect("write");
+        let err = run_err(&[
+            "sim",
+            path.to_str().expect("utf8"),
+            "--out",
+            root.join("x").to_str().expect("utf8"),
+        ]);
+        assert!(
+            err.contains(needle),
+            "{what}: message does not name `{needle}`:\n{err}"
+        );
+        let err = run_err(&["check", path.to_str().expect("utf8")]);
+        assert!(
+            err.contains(needle),
+            "check, {what}: message does not name `{needle}`:\n{err}"
+        );
+    }
+    let err = run_err(&["sim", "--preset", "paper-sine", "--supports", "0"]);
+    assert!(err.contains("face.supports"), "{err}");
+    let err = run_err(&["sim", "--preset", "no-such-preset"]);
+    assert!(
+        err.contains("unknown preset") && err.contains("paper-sine"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(root);
+}
+
+#[test]
+fn bad_input_tables_are_refused_with_the_line_named() {
+    let root = scratch("badcsv");
+    let cases = [
+        ("malformed", "t_s,u0_v\n0.0,1.0\n0.5,abc\n", "line 3"),
+        (
+            "non-monotonic",
+            "t_s,u0_v\n0.0,1.0\n0.5,0.2\n0.4,0.1\n",
+            "line 4",
+        ),
+        ("non-finite", "t_s,u0_v\n0.0,inf\n", "not finite"),
+        ("wrong header", "time,u\n0,1\n", "header"),
+    ];
+    for (what, body, needle) in cases {
+        let path = root.join(format!("{what}.csv"));
+        std::fs::write(&path, body).expect("write");
+        let err = run_err(&[
+            "sim",
+            "--preset",
+            "paper-sine",
+            "--controller",
+            "open-loop",
+            "--input",
+            path.to_str().expect("utf8"),
+            "--out",
+            root.join("x").to_str().expect("utf8"),
+        ]);
+        assert!(
+            err.contains(needle),
+            "{what}: message does not name `{needle}`:\n{err}"
+        );
+    }
+    let ok = root.join("ok.csv");
+    std::fs::write(&ok, "t_s,u0_v\n0.0,0.5\n0.1,-0.5\n").expect("write");
+    let out_dir = root.join("open-loop");
+    run_ok(&[
+        "sim",
+        "--preset",
+        "paper-sine",
+        "--controller",
+        "open-loop",
+        "--input",
+        ok.to_str().expect("utf8"),
+        "--duration",
+        "0.2",
+        "--out",
+        out_dir.to_str().expect("utf8"),
+        "--quiet",
+    ]);
+    let trace = std::fs::read_to_string(out_dir.join("trace.csv")).expect("trace");
+    let u_at = |t: &str| {
+        trace
+            .lines()
+            .find(|l| l.starts_with(&format!("{t},")))
+            .and_then(|l| l.split(',').nth(13))
+            .map(str::to_owned)
+    };
+    assert_eq!(u_at("0.099").as_deref(), Some("0.5"));
+    assert_eq!(u_at("0.1").as_deref(), Some("-0.5"));
+    let _ = std::fs::remove_dir_all(root);
+}
+
+#[test]
+fn ctrl_c_stops_cleanly_and_marks_the_run_incomplete() {
+    let root = scratch("sigint");
+    let dir = root.join("run");
+    let child = longwall()
+        .args([
+            "sim",
+            "--preset",
+            "paper-sine",
+            "--duration",
+            "100000",
+            "--record-every",
+            "1000",
+            "--quiet",
+            "--out",
+            dir.to_str().expect("utf8"),
+        ])
+        .spawn()
+        .expect("spawn");
+    // Wait until the run has begun (its config is written before the first tick).
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    while !dir.join("config.toml").exists() {
+        assert!(std::time::Instant::now() < deadline, "sim never started");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(status.success());
+    let out = child.wait_with_output().expect("wait");
+    assert_eq!(
+        out.status.code(),
+        Some(130),
+        "an interrupted run exits with 130"
+    );
+    let s = summary(&dir);
+    assert_eq!(s["complete"], false);
+    let ticks = s["ticks"].as_u64().expect("ticks");
+    assert!(ticks > 0 && ticks < 100_000_000, "ticks {ticks}");
+    let _ = std::fs::remove_dir_all(root);
+}
