@@ -33,6 +33,7 @@ fn controller_step(c: &mut Criterion) {
             Cooperation {
                 beta: 0.5,
                 gamma: 0.5,
+                blend_s: 0.05,
             },
             own,
             Some(prev),

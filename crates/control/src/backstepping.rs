@@ -39,6 +39,9 @@ pub struct Cooperation {
     pub beta: f64,
     /// γ: weight of the speed deviation from the planned gap in e2, dimensionless.
     pub gamma: f64,
+    /// The switch s = sg(u_i u_j) is blended from 0 to 1 (and back) over this time instead of
+    /// stepping, so a neighbour starting or stopping does not kick the command, s.
+    pub blend_s: f64,
 }
 
 /// The law's intermediate values at one tick.
@@ -58,7 +61,7 @@ pub fn terms(
     coop: Cooperation,
 ) -> LawTerms {
     let [k1, k2, _] = k;
-    let Cooperation { beta, gamma } = coop;
+    let Cooperation { beta, gamma, .. } = coop;
     let e1 = z[0] - yd[0] + beta * delta[0];
     let e1_dot = z[1] - yd[1] + beta * delta[1];
     let e1_ddot = z[2] - yd[2] + beta * delta[2];
@@ -115,6 +118,7 @@ mod tests {
             Cooperation {
                 beta: 0.5,
                 gamma: 0.3,
+                blend_s: 0.0,
             },
         ] {
             let mut z = [0.02, -0.01, 0.05, 0.0];

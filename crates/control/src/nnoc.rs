@@ -113,6 +113,8 @@ pub struct Nnoc {
     hosmo: Hosmo,
     nndo: Nndo,
     last_command_v: f64,
+    /// The blended cooperation switch s ∈ [0, 1].
+    cooperation_weight: f64,
 }
 
 impl Nnoc {
@@ -134,6 +136,7 @@ impl Nnoc {
             previous_trajectory,
             dt_s,
             last_command_v: 0.0,
+            cooperation_weight: 0.0,
         }
     }
 
@@ -170,13 +173,26 @@ impl Controller for Nnoc {
         if self.tuning.e1_from_measurement {
             own[0] = y;
         }
-        // δ_i = (own − y_d^(i−1)) − (neighbour − y_d,prev^(i−1)), only while both move (s = 1).
+        // δ_i = s·[(own − y_d^(i−1)) − (neighbour − y_d,prev^(i−1))], s = 1 while both move,
+        // blended over `blend_s`; no neighbour data means no cooperation at once.
         let delta = match (input.neighbour, self.previous_trajectory) {
-            (Some(n), Some(prev)) if active && n.active => {
+            (Some(n), Some(prev)) => {
+                let target = if active && n.active { 1.0 } else { 0.0 };
+                let blend = self.cooperation.blend_s;
+                self.cooperation_weight = if blend > 0.0 {
+                    let step = self.dt_s / blend;
+                    (self.cooperation_weight + (target - self.cooperation_weight).clamp(-step, step)).clamp(0.0, 1.0)
+                } else {
+                    target
+                };
+                let s = self.cooperation_weight;
                 let nref = prev.sample(n.t_s).derivatives();
-                std::array::from_fn(|i| (own[i] - reference[i]) - (n.estimate.z[i] - nref[i]))
+                std::array::from_fn(|i| s * ((own[i] - reference[i]) - (n.estimate.z[i] - nref[i])))
             }
-            _ => [0.0; 4],
+            _ => {
+                self.cooperation_weight = 0.0;
+                [0.0; 4]
+            }
         };
         let law = backstepping::terms(own, reference, delta, self.tuning.law.k, self.cooperation);
         let h = self

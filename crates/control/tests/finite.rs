@@ -20,7 +20,7 @@ proptest! {
         let tuning = if robust { NnocTuning::robust() } else { NnocTuning::paper() };
         let own = Trajectory::Push { origin_m: 0.0, stroke_m: 0.1, start_s: 0.0, duration_s: 4.0 };
         let prev = Trajectory::Push { origin_m: 0.0, stroke_m: 0.1, start_s: -0.5, duration_s: 4.0 };
-        let mut nnoc = Nnoc::new(tuning, Cooperation { beta: 1.0, gamma: 1.0 }, own, Some(prev), 1e-3);
+        let mut nnoc = Nnoc::new(tuning, Cooperation { beta: 1.0, gamma: 1.0, blend_s: 0.05 }, own, Some(prev), 1e-3);
         let mut pi = Pi::new(PiTuning::default(), own, 1e-3);
         for (k, &y) in positions.iter().enumerate() {
             let t = k as f64 * 1e-3;

@@ -88,7 +88,7 @@ impl Engine {
             config.cylinder,
             config.coupling,
             config.disturbances(),
-            vec![config.initial_state(); n],
+            config.initial_states(),
             config.timing.dt_control_s,
             config.timing.substeps,
         )?;

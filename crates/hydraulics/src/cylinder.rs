@@ -113,6 +113,24 @@ impl CylinderParams {
         }
     }
 
+    /// The balanced rest state holding a load force `force_n` (positive pushes the rod out):
+    /// A1·P1 − A2·P2 = −F with (Ps − P1)/(P2 − Pr) = (A1/A2)². With F = 0 this is
+    /// [`Self::balanced_state`]; pressures are kept inside [0, relief].
+    pub fn balanced_state_under_load(&self, position_m: f64, force_n: f64) -> CylinderState {
+        let (a1, a2) = (self.piston_area_m2, self.annulus_area_m2);
+        let (ps, pr) = (self.supply_pressure_pa, self.return_pressure_pa);
+        let n2 = self.area_ratio().powi(2);
+        // P1 = Ps − (P2 − Pr)/n², so A1(Ps − (P2 − Pr)/n²) − A2 P2 = −F.
+        let p2 = (a1 * ps + a1 * pr / n2 + force_n) / (a1 / n2 + a2);
+        let p1 = ps - (p2 - pr) / n2;
+        CylinderState {
+            position_m,
+            velocity_mps: 0.0,
+            cap_pressure_pa: p1.clamp(0.0, self.relief_pressure_pa),
+            rod_pressure_pa: p2.clamp(0.0, self.relief_pressure_pa),
+        }
+    }
+
     /// The unbalanced start: both chambers at Ps/2 (a net force (A1 − A2)·Ps/2 on the rod).
     pub fn unbalanced_state(&self, position_m: f64) -> CylinderState {
         let half = 0.5 * self.supply_pressure_pa;
@@ -253,6 +271,13 @@ mod tests {
         );
         let force = p.piston_area_m2 * s.cap_pressure_pa - p.annulus_area_m2 * s.rod_pressure_pa;
         assert!(force.abs() < 1e-6);
+        for load in [-800.0, 0.0, 650.0] {
+            let l = p.balanced_state_under_load(0.1, load);
+            let net = p.piston_area_m2 * l.cap_pressure_pa - p.annulus_area_m2 * l.rod_pressure_pa + load;
+            assert!(net.abs() < 1e-6, "net force {net} under {load} N");
+        }
+        let z = p.balanced_state_under_load(0.0, 0.0);
+        assert!((z.cap_pressure_pa - s.cap_pressure_pa).abs() < 1e-6 && (z.rod_pressure_pa - s.rod_pressure_pa).abs() < 1e-6);
     }
 
     #[test]

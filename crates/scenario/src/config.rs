@@ -243,12 +243,16 @@ impl ValidConfig {
         self.trajectory(support).error_window_s(1.0)
     }
 
-    /// Initial state of every cylinder.
-    pub fn initial_state(&self) -> hydraulics::CylinderState {
-        match self.start.kind {
-            StartKind::Balanced => self.cylinder.balanced_state(self.start.position_m),
-            StartKind::Unbalanced => self.cylinder.unbalanced_state(self.start.position_m),
-        }
+    /// Initial state of every cylinder: balanced against its own load force at t = 0, or the
+    /// unbalanced P1 = P2 = Ps/2.
+    pub fn initial_states(&self) -> Vec<hydraulics::CylinderState> {
+        self.disturbances()
+            .iter()
+            .map(|d| match self.start.kind {
+                StartKind::Balanced => self.cylinder.balanced_state_under_load(self.start.position_m, d.force_n.value(0.0)),
+                StartKind::Unbalanced => self.cylinder.unbalanced_state(self.start.position_m),
+            })
+            .collect()
     }
 
     /// The disturbances of every support: the common set plus its seeded random load.
@@ -567,6 +571,7 @@ impl Config {
 
         finite("cooperation.beta", c.cooperation.beta)?;
         finite("cooperation.gamma", c.cooperation.gamma)?;
+        non_negative("cooperation.blend_s", c.cooperation.blend_s)?;
         if !(0.0..=10.0).contains(&c.cooperation.beta)
             || !(0.0..=10.0).contains(&c.cooperation.gamma)
         {

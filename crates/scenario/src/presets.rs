@@ -15,8 +15,9 @@ pub const DEFAULT: &str = "paper-sine";
 
 /// Default cooperation weights (justified in the README's cooperation section).
 pub const DEFAULT_COOPERATION: Cooperation = Cooperation {
-    beta: 0.5,
-    gamma: 0.5,
+    beta: 0.1,
+    gamma: 0.1,
+    blend_s: 0.05,
 };
 
 pub fn by_name(name: &str) -> Option<Config> {
@@ -122,7 +123,7 @@ pub fn paper_rig() -> Config {
     c.disturbance.common.rod_uncertainty_pa_s = hydraulics::Waveform::sine(100.0, 1.0);
     c.disturbance.random_load = RandomLoad {
         offset_max_n: 500.0,
-        amplitude_max_n: 500.0,
+        amplitude_max_n: 100.0,
         omega_min_rad_s: 0.5,
         omega_max_rad_s: 3.0,
     };
@@ -141,8 +142,8 @@ pub fn face() -> Config {
     };
     let mut c = base("face", 100, schedule);
     c.coupling = CouplingParams {
-        stiffness_n_per_m: 1e5,
-        clearance_m: 0.01,
+        stiffness_n_per_m: 2e5,
+        clearance_m: 0.02,
         damping_n_s_per_m: 2e3,
     };
     c.sensor = SensorModel {
@@ -151,10 +152,14 @@ pub fn face() -> Config {
     };
     c.disturbance.random_load = RandomLoad {
         offset_max_n: 500.0,
-        amplitude_max_n: 500.0,
+        amplitude_max_n: 100.0,
         omega_min_rad_s: 0.5,
         omega_max_rad_s: 3.0,
     };
+    // Idle supports wait up to a minute behind closed valves: at Table 1's Ct the cross-port
+    // leak would let a loaded rod creep ≈0.1–0.2 mm/s. Face cylinders sit behind pilot-operated
+    // check valves and tight seals: two orders of magnitude less.
+    c.cylinder.leakage_m3_per_s_pa = 4e-15;
     c.record.every = 10;
     c
 }
