@@ -181,7 +181,9 @@ impl Controller for Nnoc {
                 let blend = self.cooperation.blend_s;
                 self.cooperation_weight = if blend > 0.0 {
                     let step = self.dt_s / blend;
-                    (self.cooperation_weight + (target - self.cooperation_weight).clamp(-step, step)).clamp(0.0, 1.0)
+                    (self.cooperation_weight
+                        + (target - self.cooperation_weight).clamp(-step, step))
+                    .clamp(0.0, 1.0)
                 } else {
                     target
                 };

@@ -273,11 +273,15 @@ mod tests {
         assert!(force.abs() < 1e-6);
         for load in [-800.0, 0.0, 650.0] {
             let l = p.balanced_state_under_load(0.1, load);
-            let net = p.piston_area_m2 * l.cap_pressure_pa - p.annulus_area_m2 * l.rod_pressure_pa + load;
+            let net =
+                p.piston_area_m2 * l.cap_pressure_pa - p.annulus_area_m2 * l.rod_pressure_pa + load;
             assert!(net.abs() < 1e-6, "net force {net} under {load} N");
         }
         let z = p.balanced_state_under_load(0.0, 0.0);
-        assert!((z.cap_pressure_pa - s.cap_pressure_pa).abs() < 1e-6 && (z.rod_pressure_pa - s.rod_pressure_pa).abs() < 1e-6);
+        assert!(
+            (z.cap_pressure_pa - s.cap_pressure_pa).abs() < 1e-6
+                && (z.rod_pressure_pa - s.rod_pressure_pa).abs() < 1e-6
+        );
     }
 
     #[test]

@@ -249,7 +249,9 @@ impl ValidConfig {
         self.disturbances()
             .iter()
             .map(|d| match self.start.kind {
-                StartKind::Balanced => self.cylinder.balanced_state_under_load(self.start.position_m, d.force_n.value(0.0)),
+                StartKind::Balanced => self
+                    .cylinder
+                    .balanced_state_under_load(self.start.position_m, d.force_n.value(0.0)),
                 StartKind::Unbalanced => self.cylinder.unbalanced_state(self.start.position_m),
             })
             .collect()

@@ -68,6 +68,8 @@ pub struct FaceMetrics {
     pub straightness_max_mm: f64,
     pub straightness_final_mm: f64,
     pub max_neighbour_gap_mm: f64,
+    /// The same, only over ticks where both neighbours push (where the cooperative terms act).
+    pub max_neighbour_gap_moving_mm: f64,
     pub max_coupling_force_n: f64,
 }
 
@@ -134,6 +136,10 @@ impl Metrics {
                 let prev = &rows[j - 1];
                 let gap = ((r.y_m - prev.y_m) - (r.yd_m - prev.yd_m)).abs() * 1e3;
                 self.face.max_neighbour_gap_mm = self.face.max_neighbour_gap_mm.max(gap);
+                if r.active && prev.active {
+                    self.face.max_neighbour_gap_moving_mm =
+                        self.face.max_neighbour_gap_moving_mm.max(gap);
+                }
             }
         }
         if rows.len() > 1 {

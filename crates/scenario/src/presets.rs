@@ -11,7 +11,7 @@ use crate::config::{
 
 pub const NAMES: [&str; 3] = ["paper-sine", "paper-rig", "face"];
 /// The preset `longwall sim` runs without `--preset`.
-pub const DEFAULT: &str = "paper-sine";
+pub const DEFAULT: &str = "face";
 
 /// Default cooperation weights (justified in the README's cooperation section).
 pub const DEFAULT_COOPERATION: Cooperation = Cooperation {
@@ -160,7 +160,7 @@ pub fn face() -> Config {
     // leak would let a loaded rod creep ≈0.1–0.2 mm/s. Face cylinders sit behind pilot-operated
     // check valves and tight seals: two orders of magnitude less.
     c.cylinder.leakage_m3_per_s_pa = 4e-15;
-    c.record.every = 10;
+    c.record.every = 100;
     c
 }
 

@@ -191,6 +191,63 @@ fn bad_configs_are_refused_with_the_field_named() {
 }
 
 #[test]
+fn bad_schedules_are_refused_before_anything_starts() {
+    let root = scratch("badsched");
+    let good = root.join("good");
+    run_ok(&[
+        "sim",
+        "--preset",
+        "face",
+        "--supports",
+        "3",
+        "--duration",
+        "0.01",
+        "--out",
+        good.to_str().expect("utf8"),
+        "--quiet",
+    ]);
+    let text = std::fs::read_to_string(good.join("config.toml")).expect("config");
+    let cases: [(&str, String, &str); 2] = [
+        (
+            "stroke beyond the travel",
+            text.replace("stroke_m = 0.1\n", "stroke_m = 0.6\n"),
+            "schedule.stroke_m",
+        ),
+        (
+            "overlap where forbidden",
+            text.replace("allow_overlap = true", "allow_overlap = false"),
+            "schedule.interval_s",
+        ),
+    ];
+    for (what, body, needle) in cases {
+        assert_ne!(body, text, "{what}: the edit did not apply");
+        let path = root.join(format!("{}.toml", what.replace(' ', "-")));
+        std::fs::write(&path, body).expect("write");
+        let out_dir = root.join("never");
+        let err = run_err(&[
+            "sim",
+            path.to_str().expect("utf8"),
+            "--out",
+            out_dir.to_str().expect("utf8"),
+        ]);
+        assert!(
+            err.contains(needle),
+            "{what}: message does not name `{needle}`:\n{err}"
+        );
+        assert!(
+            !out_dir.exists(),
+            "{what}: a refused run must not create its directory"
+        );
+    }
+    let err = run_err(&["sim", "--preset", "face", "--supports", "5000"]);
+    assert!(
+        err.contains("face.supports") && err.contains("max_supports"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(root);
+}
+
+#[test]
 fn bad_input_tables_are_refused_with_the_line_named() {
     let root = scratch("badcsv");
     let cases = [

@@ -1,0 +1,299 @@
+//! Service names and the one place that opens them. iceoryx2's defaults (2 publishers,
+//! 8 subscribers, 20 nodes per service) are fixed by whoever creates a service first, so every
+//! process opens every service through these functions with limits derived from the face size.
+
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+
+use crate::messages::{Command, Estimate, Measurement};
+
+/// Extra subscribers and nodes on every service for monitors (a Python view, `longwall` tools).
+pub const MONITOR_SLOTS: usize = 8;
+/// Samples a subscriber buffers: the neighbour rule needs ticks k−1 and k at once.
+pub const SUBSCRIBER_BUFFER: usize = 4;
+
+#[derive(Debug, thiserror::Error)]
+pub enum WireError {
+    #[error("face name `{0}` is not valid: use 1 to 48 characters from [A-Za-z0-9_-]")]
+    BadFaceName(String),
+    #[error("iceoryx2 {what} failed for `{service}`: {detail}")]
+    Iceoryx {
+        what: &'static str,
+        service: String,
+        detail: String,
+    },
+    #[error(
+        "support {id} is already running on face `{face}` (its {service} service has its one publisher); stop it first"
+    )]
+    DuplicateSupport {
+        id: usize,
+        face: String,
+        service: String,
+    },
+    #[error("lockstep block {path}: {detail}")]
+    Sync { path: String, detail: String },
+}
+
+/// A face name: the namespace of every service and file of one running face.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FaceName(String);
+
+impl FaceName {
+    pub fn new(name: &str) -> Result<Self, WireError> {
+        let ok = !name.is_empty()
+            && name.len() <= 48
+            && name
+                .bytes()
+                .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-');
+        if ok {
+            Ok(Self(name.to_owned()))
+        } else {
+            Err(WireError::BadFaceName(name.to_owned()))
+        }
+    }
+
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+
+    pub fn measurements(&self) -> String {
+        format!("longwall/{}/measurements", self.0)
+    }
+
+    pub fn command(&self, support: usize) -> String {
+        format!("longwall/{}/support/{support}/command", self.0)
+    }
+
+    pub fn estimate(&self, support: usize) -> String {
+        format!("longwall/{}/support/{support}/estimate", self.0)
+    }
+
+    /// Node name of a process of this face.
+    pub fn node_name(&self, role: &str) -> String {
+        format!("longwall/{}/{role}", self.0)
+    }
+}
+
+fn ice<'a, E: core::fmt::Debug>(
+    what: &'static str,
+    service: &'a str,
+) -> impl FnOnce(E) -> WireError + 'a {
+    move |e| WireError::Iceoryx {
+        what,
+        service: service.to_owned(),
+        detail: format!("{e:?}"),
+    }
+}
+
+fn service_name(name: &str) -> Result<ServiceName, WireError> {
+    ServiceName::new(name).map_err(ice("service name", name))
+}
+
+pub type MeasurementPublisher = Publisher<ipc::Service, [Measurement], ()>;
+pub type MeasurementSubscriber = Subscriber<ipc::Service, [Measurement], ()>;
+pub type CommandPublisher = Publisher<ipc::Service, Command, ()>;
+pub type CommandSubscriber = Subscriber<ipc::Service, Command, ()>;
+pub type EstimatePublisher = Publisher<ipc::Service, Estimate, ()>;
+pub type EstimateSubscriber = Subscriber<ipc::Service, Estimate, ()>;
+
+/// Opens (or creates) the services of one face with limits for up to `max_supports` supports.
+#[derive(Debug)]
+pub struct FaceServices<'a> {
+    node: &'a Node<ipc::Service>,
+    face: FaceName,
+    max_supports: usize,
+}
+
+impl<'a> FaceServices<'a> {
+    pub fn new(node: &'a Node<ipc::Service>, face: FaceName, max_supports: usize) -> Self {
+        Self {
+            node,
+            face,
+            max_supports,
+        }
+    }
+
+    pub fn face(&self) -> &FaceName {
+        &self.face
+    }
+
+    /// Create an iceoryx2 node named for this face and role, without iceoryx2's own signal
+    /// handler (the services install theirs and decide how to stop).
+    pub fn node(face: &FaceName, role: &str) -> Result<Node<ipc::Service>, WireError> {
+        let name = face.node_name(role);
+        let node_name = NodeName::new(&name).map_err(ice("node name", &name))?;
+        NodeBuilder::new()
+            .name(&node_name)
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(ice("node creation", &name))
+    }
+
+    fn measurements_service(
+        &self,
+    ) -> Result<
+        iceoryx2::service::port_factory::publish_subscribe::PortFactory<
+            ipc::Service,
+            [Measurement],
+            (),
+        >,
+        WireError,
+    > {
+        let name = self.face.measurements();
+        self.node
+            .service_builder(&service_name(&name)?)
+            .publish_subscribe::<[Measurement]>()
+            .max_publishers(1)
+            .max_subscribers(self.max_supports + MONITOR_SLOTS)
+            .max_nodes(self.max_supports + 1 + MONITOR_SLOTS)
+            .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
+            .history_size(1)
+            .enable_safe_overflow(true)
+            .open_or_create()
+            .map_err(ice("open measurements", &name))
+    }
+
+    pub fn measurement_publisher(
+        &self,
+        supports: usize,
+    ) -> Result<MeasurementPublisher, WireError> {
+        let name = self.face.measurements();
+        self.measurements_service()?
+            .publisher_builder()
+            .initial_max_slice_len(supports)
+            .create()
+            .map_err(ice("measurement publisher", &name))
+    }
+
+    pub fn measurement_subscriber(&self) -> Result<MeasurementSubscriber, WireError> {
+        let name = self.face.measurements();
+        self.measurements_service()?
+            .subscriber_builder()
+            .create()
+            .map_err(ice("measurement subscriber", &name))
+    }
+
+    fn command_service(
+        &self,
+        support: usize,
+    ) -> Result<
+        iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, Command, ()>,
+        WireError,
+    > {
+        let name = self.face.command(support);
+        self.node
+            .service_builder(&service_name(&name)?)
+            .publish_subscribe::<Command>()
+            .max_publishers(1)
+            .max_subscribers(1 + MONITOR_SLOTS)
+            .max_nodes(2 + MONITOR_SLOTS)
+            .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
+            .history_size(0)
+            .enable_safe_overflow(true)
+            .open_or_create()
+            .map_err(ice("open command", &name))
+    }
+
+    /// The support's own command publisher; refused if another process owns it.
+    pub fn command_publisher(&self, support: usize) -> Result<CommandPublisher, WireError> {
+        let name = self.face.command(support);
+        self.command_service(support)?
+            .publisher_builder()
+            .create()
+            .map_err(|e| match e {
+                iceoryx2::port::publisher::PublisherCreateError::ExceedsMaxSupportedPublishers => {
+                    WireError::DuplicateSupport {
+                        id: support,
+                        face: self.face.as_str().to_owned(),
+                        service: name.clone(),
+                    }
+                }
+                other => ice("command publisher", &name)(other),
+            })
+    }
+
+    pub fn command_subscriber(&self, support: usize) -> Result<CommandSubscriber, WireError> {
+        let name = self.face.command(support);
+        self.command_service(support)?
+            .subscriber_builder()
+            .create()
+            .map_err(ice("command subscriber", &name))
+    }
+
+    fn estimate_service(
+        &self,
+        support: usize,
+    ) -> Result<
+        iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, Estimate, ()>,
+        WireError,
+    > {
+        let name = self.face.estimate(support);
+        self.node
+            .service_builder(&service_name(&name)?)
+            .publish_subscribe::<Estimate>()
+            .max_publishers(1)
+            .max_subscribers(2 + MONITOR_SLOTS)
+            .max_nodes(3 + MONITOR_SLOTS)
+            .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
+            .history_size(1)
+            .enable_safe_overflow(true)
+            .open_or_create()
+            .map_err(ice("open estimate", &name))
+    }
+
+    pub fn estimate_publisher(&self, support: usize) -> Result<EstimatePublisher, WireError> {
+        let name = self.face.estimate(support);
+        self.estimate_service(support)?
+            .publisher_builder()
+            .create()
+            .map_err(|e| match e {
+                iceoryx2::port::publisher::PublisherCreateError::ExceedsMaxSupportedPublishers => {
+                    WireError::DuplicateSupport {
+                        id: support,
+                        face: self.face.as_str().to_owned(),
+                        service: name.clone(),
+                    }
+                }
+                other => ice("estimate publisher", &name)(other),
+            })
+    }
+
+    pub fn estimate_subscriber(&self, support: usize) -> Result<EstimateSubscriber, WireError> {
+        let name = self.face.estimate(support);
+        self.estimate_service(support)?
+            .subscriber_builder()
+            .create()
+            .map_err(ice("estimate subscriber", &name))
+    }
+}
+
+/// Remove what dead processes of any face left behind (iceoryx2 does not do it for survivors).
+/// Returns how many dead nodes were cleaned.
+pub fn cleanup_dead_nodes() -> usize {
+    let mut cleaned = 0;
+    let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+        if let NodeState::<ipc::Service>::Dead(view) = state
+            && view.try_remove_stale_resources().is_ok()
+        {
+            cleaned += 1;
+        }
+        CallbackProgression::Continue
+    });
+    cleaned
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn face_names_are_checked() {
+        assert!(FaceName::new("test-face_1").is_ok());
+        for bad in ["", "a/b", "with space", &"x".repeat(49)] {
+            assert!(FaceName::new(bad).is_err(), "{bad:?}");
+        }
+        let f = FaceName::new("f").expect("valid");
+        assert_eq!(f.command(3), "longwall/f/support/3/command");
+    }
+}
