@@ -20,6 +20,8 @@ pub enum EngineError {
     MissingInput,
     #[error("an input table was given but the controller is `{0:?}`; use --controller open-loop")]
     UnexpectedInput(ControllerKind),
+    #[error("this engine's controllers are remote: feed their outputs with advance()")]
+    RemoteDrivers,
     #[error("order must be a permutation of 0..{0}")]
     BadOrder(usize),
     #[error(transparent)]
@@ -31,6 +33,8 @@ pub enum EngineError {
 enum Drivers {
     Controllers(Vec<AnyController>),
     OpenLoop(InputTable),
+    /// The controllers run elsewhere (support processes); outputs come through [`Engine::advance`].
+    Remote,
 }
 
 /// Build support j's controller from the config (shared with the support process).
@@ -73,8 +77,23 @@ pub struct Engine {
 
 impl Engine {
     pub fn new(config: ValidConfig, input: Option<InputTable>) -> Result<Self, EngineError> {
+        Self::with_drivers(config, input, false)
+    }
+
+    /// An engine whose controllers run in other processes (the distributed plant).
+    pub fn remote(config: ValidConfig) -> Result<Self, EngineError> {
+        Self::with_drivers(config, None, true)
+    }
+
+    fn with_drivers(
+        config: ValidConfig,
+        input: Option<InputTable>,
+        remote: bool,
+    ) -> Result<Self, EngineError> {
         let n = config.face.supports;
         let drivers = match (config.controller.kind, input) {
+            (ControllerKind::OpenLoop, _) if remote => return Err(EngineError::MissingInput),
+            (_, None) if remote => Drivers::Remote,
             (ControllerKind::OpenLoop, Some(table)) => Drivers::OpenLoop(table),
             (ControllerKind::OpenLoop, None) => return Err(EngineError::MissingInput),
             (kind, Some(_)) => return Err(EngineError::UnexpectedInput(kind)),
@@ -148,19 +167,11 @@ impl Engine {
         &self.face
     }
 
-    /// One lockstep tick. Returns the tick's rows (one per support) before the face moves on.
+    /// One lockstep tick with the in-process drivers. Returns the tick's rows (one per support)
+    /// before the face moves on.
     pub fn step(&mut self) -> Result<&[TraceRow], EngineError> {
-        let k = self.tick;
-        let t = self.config.tick_time_s(k);
-        let sensor = self.config.sensor;
-        for ((m, s), rng) in self
-            .measurements
-            .iter_mut()
-            .zip(self.face.states())
-            .zip(&mut self.sensor_rngs)
-        {
-            *m = sensor.measure(s.position_m, rng);
-        }
+        self.measure();
+        let t = self.config.tick_time_s(self.tick);
         match &mut self.drivers {
             Drivers::Controllers(controllers) => {
                 for &j in &self.order {
@@ -172,14 +183,11 @@ impl Engine {
                                 estimate: out.estimate,
                                 active: out.active,
                             });
-                    let out = controllers[j].step(&ControlInput {
+                    self.outputs[j] = controllers[j].step(&ControlInput {
                         t_s: t,
                         measured_position_m: self.measurements[j],
                         neighbour,
                     });
-                    self.outputs[j] = out;
-                    self.commands[j] = out.command_v;
-                    self.saturated[j] = out.saturated;
                 }
                 for (p, o) in self.published.iter_mut().zip(&self.outputs) {
                     *p = Some((t, *o));
@@ -187,14 +195,58 @@ impl Engine {
             }
             Drivers::OpenLoop(table) => {
                 let u = table.commands_at(t);
-                for (j, c) in self.commands.iter_mut().enumerate() {
-                    *c = u.map_or(0.0, |u| u[j]);
-                    self.outputs[j] = ControlOutput {
-                        command_v: *c,
+                for (j, out) in self.outputs.iter_mut().enumerate() {
+                    *out = ControlOutput {
+                        command_v: u.map_or(0.0, |u| u[j]),
                         ..ControlOutput::default()
                     };
                 }
             }
+            Drivers::Remote => return Err(EngineError::RemoteDrivers),
+        }
+        self.advance_with_outputs()
+    }
+
+    /// Step 1 of a tick: take every support's measurement for the current tick. A distributed
+    /// plant calls this, sends the measurements out, and hands the commands to [`Self::advance`].
+    pub fn measure(&mut self) -> &[f64] {
+        let sensor = self.config.sensor;
+        for ((m, s), rng) in self
+            .measurements
+            .iter_mut()
+            .zip(self.face.states())
+            .zip(&mut self.sensor_rngs)
+        {
+            *m = sensor.measure(s.position_m, rng);
+        }
+        &self.measurements
+    }
+
+    /// Steps 2–3 of a tick for remote controllers: record `outputs` (one per support, computed
+    /// from the measurements of [`Self::measure`]) and integrate the face to the next tick.
+    pub fn advance(&mut self, outputs: &[ControlOutput]) -> Result<&[TraceRow], EngineError> {
+        let n = self.outputs.len();
+        if outputs.len() != n {
+            return Err(EngineError::Face(hydraulics::FaceError::LengthMismatch {
+                what: "outputs",
+                expected: n,
+                got: outputs.len(),
+            }));
+        }
+        self.outputs.copy_from_slice(outputs);
+        self.advance_with_outputs()
+    }
+
+    fn advance_with_outputs(&mut self) -> Result<&[TraceRow], EngineError> {
+        let t = self.config.tick_time_s(self.tick);
+        for ((c, s), out) in self
+            .commands
+            .iter_mut()
+            .zip(self.saturated.iter_mut())
+            .zip(&self.outputs)
+        {
+            *c = out.command_v;
+            *s = out.saturated;
         }
         let observations = self.face.observe(&self.commands, t);
         for (j, row) in self.rows.iter_mut().enumerate() {
@@ -238,7 +290,7 @@ impl Engine {
     pub fn controllers(&self) -> Option<&[AnyController]> {
         match &self.drivers {
             Drivers::Controllers(c) => Some(c),
-            Drivers::OpenLoop(_) => None,
+            Drivers::OpenLoop(_) | Drivers::Remote => None,
         }
     }
 }

@@ -41,6 +41,37 @@ pub struct Faults {
 
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Runtime {
+    /// Wall time of the tick loop, s.
     pub wall_s: f64,
     pub realtime_factor: f64,
+    /// Ticks per second of wall time.
+    #[serde(default)]
+    pub ticks_per_s: f64,
+    /// Wall time per support per tick, µs.
+    #[serde(default)]
+    pub support_tick_us: f64,
+    /// Distributed runs: from the plant's start until every support had joined, s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub startup_s: Option<f64>,
+    /// Distributed runs: from the last tick until every process had exited, s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shutdown_s: Option<f64>,
+}
+
+impl Runtime {
+    pub fn measured(wall_s: f64, ticks: u64, dt_control_s: f64, supports: usize) -> Self {
+        let per = |x: f64| if wall_s > 0.0 { x / wall_s } else { 0.0 };
+        Self {
+            wall_s,
+            realtime_factor: per(ticks as f64 * dt_control_s),
+            ticks_per_s: per(ticks as f64),
+            support_tick_us: if ticks > 0 {
+                wall_s * 1e6 / (ticks as f64 * supports as f64)
+            } else {
+                0.0
+            },
+            startup_s: None,
+            shutdown_s: None,
+        }
+    }
 }

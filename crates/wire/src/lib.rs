@@ -14,6 +14,7 @@
 //! Any change to a message layout bumps its type name and [`PROTOCOL_VERSION`].
 
 pub mod messages;
+pub mod process;
 pub mod services;
 pub mod sync;
 

@@ -23,6 +23,8 @@ pub struct Cli {
 pub enum Command {
     /// Run a scenario in-process (the reference engine) and write a run directory.
     Sim(SimArgs),
+    /// Run a scenario distributed: a plant process and one process per support over iceoryx2.
+    Run(RunArgs),
     /// Validate a config file and print its fingerprint.
     Check {
         /// The config file (TOML).
@@ -98,8 +100,24 @@ pub struct SimArgs {
     pub quiet: bool,
 }
 
+#[derive(Debug, Clone, Args)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Run directory (default: a new directory under runs/).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// No table on stdout.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Face name, the namespace of the run's iceoryx2 services (default: run<pid>).
+    #[arg(long)]
+    pub face: Option<String>,
+}
+
 pub fn dispatch(cli: Cli) -> Result<ExitCode> {
     match cli.command {
+        Command::Run(args) => crate::runtime::supervisor::run(&args),
         Command::Sim(args) => crate::sim::run(&args),
         Command::Check { config } => {
             let text = std::fs::read_to_string(&config)

@@ -25,6 +25,7 @@ pub fn prepare(out: Option<&Path>, label: &str) -> Result<PathBuf> {
 }
 
 /// trace.csv, written through a buffer and hashed byte for byte.
+#[allow(missing_debug_implementations)] // Sha256's state is not Debug
 pub struct TraceWriter {
     file: BufWriter<File>,
     hash: Sha256,
@@ -86,5 +87,47 @@ pub fn version() -> String {
         "{} ({})",
         env!("CARGO_PKG_VERSION"),
         env!("LONGWALL_GIT_REVISION")
+    )
+}
+
+/// The summary of a run of `engine` (DESIGN.md's `summary.json`).
+pub fn summary(
+    config: &scenario::ValidConfig,
+    engine: &engine::Engine,
+    mode: &str,
+    complete: bool,
+    trace_sha256: String,
+    runtime: scenario::summary::Runtime,
+    faults: scenario::summary::Faults,
+) -> scenario::Summary {
+    let metrics = engine.metrics();
+    scenario::Summary {
+        preset: config.preset.clone(),
+        controller: crate::sim::controller_label(config),
+        mode: mode.to_owned(),
+        seed: config.seed,
+        command: std::env::args().collect::<Vec<_>>().join(" "),
+        version: version(),
+        complete,
+        supports: config.face.supports,
+        ticks: engine.tick(),
+        dt_control_s: config.timing.dt_control_s,
+        config_fingerprint: config.fingerprint_hex(),
+        trace_sha256,
+        tracking: metrics.tracking(),
+        estimation: metrics.estimation(),
+        face: metrics.face(&engine.final_positions_m()),
+        faults,
+        runtime,
+        saturation_pct: metrics.saturation_pct(),
+    }
+}
+
+/// Write summary.json.
+pub fn write_summary(dir: &Path, summary: &scenario::Summary) -> Result<()> {
+    write_text(
+        dir,
+        "summary.json",
+        &(serde_json::to_string_pretty(summary)? + "\n"),
     )
 }

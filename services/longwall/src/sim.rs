@@ -7,8 +7,8 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use engine::Engine;
+use scenario::InputTable;
 use scenario::summary::{Faults, Runtime};
-use scenario::{InputTable, Summary};
 
 use crate::cli::SimArgs;
 use crate::{paper, rundir};
@@ -69,40 +69,21 @@ pub fn run(args: &SimArgs) -> Result<ExitCode> {
     let wall_s = started.elapsed().as_secs_f64();
     let trace_sha256 = trace.finish()?;
     let complete = engine.is_done();
-    let simulated_s = engine.tick() as f64 * config.timing.dt_control_s;
-    let metrics = engine.metrics();
-    let summary = Summary {
-        preset: config.preset.clone(),
-        controller: controller.clone(),
-        mode: "engine".into(),
-        seed: config.seed,
-        command: std::env::args().collect::<Vec<_>>().join(" "),
-        version: rundir::version(),
+    let summary = rundir::summary(
+        &config,
+        &engine,
+        "engine",
         complete,
-        supports: config.face.supports,
-        ticks: engine.tick(),
-        dt_control_s: config.timing.dt_control_s,
-        config_fingerprint: config.fingerprint_hex(),
         trace_sha256,
-        tracking: metrics.tracking(),
-        estimation: metrics.estimation(),
-        face: metrics.face(&engine.final_positions_m()),
-        faults: Faults::default(),
-        runtime: Runtime {
+        Runtime::measured(
             wall_s,
-            realtime_factor: if wall_s > 0.0 {
-                simulated_s / wall_s
-            } else {
-                0.0
-            },
-        },
-        saturation_pct: metrics.saturation_pct(),
-    };
-    rundir::write_text(
-        &dir,
-        "summary.json",
-        &(serde_json::to_string_pretty(&summary)? + "\n"),
-    )?;
+            engine.tick(),
+            config.timing.dt_control_s,
+            config.face.supports,
+        ),
+        Faults::default(),
+    );
+    rundir::write_summary(&dir, &summary)?;
     if !args.quiet {
         print!("{}", paper::result_table(&summary));
         println!("run directory: {}", dir.display());

@@ -1,0 +1,218 @@
+//! `longwall-plant`: owns the face model (the engine with remote drivers), publishes each tick's
+//! measurements, wakes the supports through the lockstep block, collects their commands and
+//! integrates. It writes trace.csv and summary.json like `sim`, with mode `lockstep`.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::Ordering;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+use clap::Parser;
+use control::ControlOutput;
+use engine::Engine;
+use scenario::summary::{Faults, Runtime};
+use wire::services::CommandSubscriber;
+use wire::sync::DoneOutcome;
+use wire::{FaceName, FaceServices, LockstepBlock, Measurement, PROTOCOL_VERSION};
+
+use super::{convert, load_config, raise_fd_limit, stop_flag};
+use crate::rundir;
+
+#[derive(Debug, Clone, Parser)]
+#[command(
+    name = "longwall-plant",
+    version,
+    about = "The face model of a running face (started by `longwall run`)"
+)]
+pub struct PlantArgs {
+    /// The face's config file (every process of the face loads the same one).
+    #[arg(long)]
+    pub config: PathBuf,
+    /// Face name: the namespace of its iceoryx2 services.
+    #[arg(long)]
+    pub face: String,
+    /// Run directory for trace.csv and summary.json.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// A live support silent for this long (wall time) is declared lost, ms.
+    #[arg(long, default_value_t = 1000)]
+    pub liveness_ms: u64,
+    /// How long to wait for every support to join, s.
+    #[arg(long, default_value_t = 120)]
+    pub startup_timeout_s: u64,
+}
+
+/// Drain a command subscriber; return the command for `tick`, if it came.
+fn take_command(
+    sub: &CommandSubscriber,
+    tick: u64,
+    fingerprint: u64,
+    rejected: &mut u64,
+) -> Result<Option<wire::Command>> {
+    let mut found = None;
+    while let Some(sample) = sub
+        .receive()
+        .map_err(|e| anyhow::anyhow!("receiving a command: {e:?}"))?
+    {
+        let c = *sample;
+        if c.tick != tick {
+            continue;
+        }
+        if c.protocol != PROTOCOL_VERSION
+            || c.fingerprint != fingerprint
+            || !c.command_v.is_finite()
+        {
+            *rejected += 1;
+            continue;
+        }
+        found = Some(c);
+    }
+    Ok(found)
+}
+
+pub fn run(args: &PlantArgs) -> Result<ExitCode> {
+    let config = load_config(&args.config)?;
+    raise_fd_limit();
+    let face = FaceName::new(&args.face)?;
+    let stop = stop_flag();
+    let n = config.face.supports;
+    let fingerprint = config.fingerprint();
+    let started = Instant::now();
+
+    let mut engine = Engine::remote(config.clone())?;
+    let node = FaceServices::node(&face, "plant")?;
+    let services = FaceServices::new(&node, face.clone(), config.face.max_supports);
+    let publisher = services.measurement_publisher(n)?;
+    let commands = (0..n)
+        .map(|j| services.command_subscriber(j))
+        .collect::<Result<Vec<_>, _>>()?;
+    let block = LockstepBlock::create(&face, n, fingerprint)?;
+    tracing::info!(face = face.as_str(), supports = n, fingerprint = %config.fingerprint_hex(), "plant up; waiting for supports");
+
+    let deadline = started + Duration::from_secs(args.startup_timeout_s);
+    while block.joined() < n {
+        if stop.load(Ordering::Relaxed) {
+            bail!(
+                "stopped while waiting for supports ({} of {n} joined)",
+                block.joined()
+            );
+        }
+        if Instant::now() > deadline {
+            bail!(
+                "only {} of {n} supports joined within {} s",
+                block.joined(),
+                args.startup_timeout_s
+            );
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let startup_s = started.elapsed().as_secs_f64();
+    tracing::info!(startup_s, "all {n} supports joined");
+
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let mut trace = rundir::TraceWriter::create(&args.out)?;
+    let mut outputs = vec![ControlOutput::default(); n];
+    let mut live = vec![true; n];
+    let mut waiting: Vec<usize> = (0..n).collect();
+    let mut faults = Faults::default();
+    let liveness = Duration::from_millis(args.liveness_ms);
+    let every = config.record.every;
+    let loop_started = Instant::now();
+    while !engine.is_done() && !stop.load(Ordering::Relaxed) {
+        let k = engine.tick();
+        let t = config.tick_time_s(k);
+        let measured = engine.measure();
+        let sample = publisher
+            .loan_slice_uninit(n)
+            .map_err(|e| anyhow::anyhow!("loaning the measurement slice: {e:?}"))?;
+        let sample = sample.write_from_fn(|j| Measurement {
+            protocol: PROTOCOL_VERSION,
+            support: j as u32,
+            fingerprint,
+            tick: k,
+            t_s: t,
+            position_m: measured[j],
+            flags: 0,
+            reserved: 0,
+        });
+        sample
+            .send()
+            .map_err(|e| anyhow::anyhow!("publishing measurements: {e:?}"))?;
+
+        waiting.clear();
+        waiting.extend((0..n).filter(|&j| live[j]));
+        let generation = block.begin_tick(waiting.len());
+        if let DoneOutcome::Missing(lost) = block.wait_done(generation, &waiting, liveness) {
+            for j in lost {
+                tracing::warn!(
+                    support = j,
+                    tick = k,
+                    "support silent for {} ms: lost, safe command until it publishes again",
+                    args.liveness_ms
+                );
+                live[j] = false;
+            }
+        }
+        for (j, out) in outputs.iter_mut().enumerate() {
+            match take_command(&commands[j], k, fingerprint, &mut faults.rejected_commands)? {
+                Some(c) => {
+                    *out = convert::output_of(&c);
+                    if !live[j] {
+                        tracing::info!(support = j, tick = k, "support back");
+                        live[j] = true;
+                    }
+                }
+                None => {
+                    faults.missed_commands += 1;
+                    faults.safe_ticks += 1;
+                    *out = ControlOutput {
+                        command_v: 0.0,
+                        ..ControlOutput::default()
+                    };
+                    // A support that is merely slow rejoins the wait as soon as it completes.
+                    if !live[j] && block.holder(j) != 0 {
+                        live[j] = wire::sync::process_alive(block.holder(j));
+                    }
+                }
+            }
+        }
+        let rows = engine.advance(&outputs)?;
+        if k % every == 0 {
+            trace.write_rows(rows)?;
+        }
+    }
+    let wall_s = loop_started.elapsed().as_secs_f64();
+    block.stop();
+    let complete = engine.is_done();
+    let trace_sha256 = trace.finish()?;
+    let mut runtime = Runtime::measured(wall_s, engine.tick(), config.timing.dt_control_s, n);
+    runtime.startup_s = Some(startup_s);
+    let summary = rundir::summary(
+        &config,
+        &engine,
+        "lockstep",
+        complete,
+        trace_sha256,
+        runtime,
+        faults,
+    );
+    rundir::write_summary(&args.out, &summary)?;
+    tracing::info!(
+        ticks = engine.tick(),
+        wall_s,
+        ticks_per_s = summary.runtime.ticks_per_s,
+        "plant done"
+    );
+    // Give the supports a moment to see the stop before the services go away with this node.
+    let leave_deadline = Instant::now() + Duration::from_secs(2);
+    while block.joined() > 0 && Instant::now() < leave_deadline {
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    Ok(if complete {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(130)
+    })
+}

@@ -1,0 +1,174 @@
+//! `longwall-support --id N`: one support's controller. It sleeps on the lockstep block, reads
+//! its measurement and its previous neighbour's estimate of tick k−1, steps its controller, and
+//! publishes its estimate and then its command.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::Ordering;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+use clap::Parser;
+use control::{ControlInput, Controller};
+use wire::{Estimate, FaceName, FaceServices, LockstepBlock, PROTOCOL_VERSION};
+
+use super::{convert, load_config, raise_fd_limit, stop_flag};
+
+#[derive(Debug, Clone, Parser)]
+#[command(
+    name = "longwall-support",
+    version,
+    about = "One support's controller (started by `longwall run`)"
+)]
+pub struct SupportArgs {
+    /// The face's config file (the same one the plant loaded).
+    #[arg(long)]
+    pub config: PathBuf,
+    /// Face name.
+    #[arg(long)]
+    pub face: String,
+    /// Support id, 0..N−1 along the face.
+    #[arg(long)]
+    pub id: usize,
+    /// How long to wait for the plant to come up, s.
+    #[arg(long, default_value_t = 60)]
+    pub startup_timeout_s: u64,
+}
+
+pub fn run(args: &SupportArgs) -> Result<ExitCode> {
+    let config = load_config(&args.config)?;
+    let id = args.id;
+    let n = config.face.supports;
+    if id >= n {
+        bail!(
+            "support id {id} is outside the face: the config has {n} supports (ids 0..{})",
+            n - 1
+        );
+    }
+    raise_fd_limit();
+    let face = FaceName::new(&args.face)?;
+    let stop = stop_flag();
+
+    let deadline = Instant::now() + Duration::from_secs(args.startup_timeout_s);
+    let block = loop {
+        match LockstepBlock::open(&face) {
+            Ok(b) => break b,
+            Err(e) if Instant::now() > deadline => {
+                return Err(e).context(format!(
+                    "support {id}: no plant for face `{}`",
+                    face.as_str()
+                ));
+            }
+            Err(_) if stop.load(Ordering::Relaxed) => return Ok(ExitCode::SUCCESS),
+            Err(_) => std::thread::sleep(Duration::from_millis(5)),
+        }
+    };
+    if block.fingerprint() != config.fingerprint() {
+        bail!(
+            "support {id}: config fingerprint {} differs from the plant's {:016x}; every process of a face must load the same config",
+            config.fingerprint_hex(),
+            block.fingerprint()
+        );
+    }
+    let node = FaceServices::node(&face, &format!("support-{id}"))?;
+    let services = FaceServices::new(&node, face.clone(), config.face.max_supports);
+    let commands = services.command_publisher(id)?;
+    let estimates = services.estimate_publisher(id)?;
+    let measurements = services.measurement_subscriber()?;
+    let neighbour = id
+        .checked_sub(1)
+        .map(|i| services.estimate_subscriber(i))
+        .transpose()?;
+    block
+        .join(id)
+        .with_context(|| format!("support {id} cannot join face `{}`", face.as_str()))?;
+    let mut controller = engine::build_controller(&config, id)
+        .context("open-loop runs have no support controllers")?;
+    tracing::info!(support = id, face = face.as_str(), "support joined");
+
+    let fingerprint = config.fingerprint();
+    let mut last_generation = block.generation();
+    let mut last_tick: Option<u64> = None;
+    // The neighbour's recent estimates; it may already have published tick k when we read.
+    let mut recent: [Option<Estimate>; wire::services::SUBSCRIBER_BUFFER] =
+        [None; wire::services::SUBSCRIBER_BUFFER];
+    let result = loop {
+        if stop.load(Ordering::Relaxed) {
+            break Ok(());
+        }
+        let Some(generation) = block.wait_generation(last_generation, Duration::from_millis(100))
+        else {
+            if !wire::sync::process_alive(block.plant_pid()) {
+                break Err(anyhow::anyhow!(
+                    "support {id}: the plant (pid {}) is gone",
+                    block.plant_pid()
+                ));
+            }
+            continue;
+        };
+        last_generation = generation;
+        if block.is_stopped() {
+            break Ok(());
+        }
+        let mut frame = None;
+        while let Some(sample) = measurements
+            .receive()
+            .map_err(|e| anyhow::anyhow!("receiving measurements: {e:?}"))?
+        {
+            if let Some(m) = sample.payload().get(id) {
+                frame = Some(*m);
+            }
+        }
+        let Some(m) = frame else {
+            // No new frame: this generation repeats the last tick (the plant moved on without us).
+            block.complete(id, generation);
+            continue;
+        };
+        if m.protocol != PROTOCOL_VERSION || m.fingerprint != fingerprint {
+            break Err(anyhow::anyhow!(
+                "support {id}: measurement from another protocol or config (fingerprint {:016x})",
+                m.fingerprint
+            ));
+        }
+        if last_tick == Some(m.tick) {
+            block.complete(id, generation);
+            continue;
+        }
+        let k = m.tick;
+        if let Some(sub) = &neighbour {
+            while let Some(sample) = sub
+                .receive()
+                .map_err(|e| anyhow::anyhow!("receiving the neighbour's estimate: {e:?}"))?
+            {
+                let e = *sample;
+                let slot = (e.tick % recent.len() as u64) as usize;
+                recent[slot] = Some(e);
+            }
+        }
+        let previous = k
+            .checked_sub(1)
+            .and_then(|p| {
+                recent
+                    .iter()
+                    .flatten()
+                    .find(|e| e.tick == p && e.fingerprint == fingerprint)
+            })
+            .map(convert::neighbour_of);
+        let t = config.tick_time_s(k);
+        let out = controller.step(&ControlInput {
+            t_s: t,
+            measured_position_m: m.position_m,
+            neighbour: previous,
+        });
+        estimates
+            .send_copy(convert::estimate_msg(id, fingerprint, k, t, &out))
+            .map_err(|e| anyhow::anyhow!("publishing the estimate: {e:?}"))?;
+        commands
+            .send_copy(convert::command_msg(id, fingerprint, k, t, &out))
+            .map_err(|e| anyhow::anyhow!("publishing the command: {e:?}"))?;
+        last_tick = Some(k);
+        block.complete(id, generation);
+    };
+    block.leave(id);
+    result.map(|()| ExitCode::SUCCESS)
+}
