@@ -121,6 +121,8 @@ impl<'a> FaceServices<'a> {
     /// Create an iceoryx2 node named for this face and role, without iceoryx2's own signal
     /// handler (the services install theirs and decide how to stop).
     pub fn node(face: &FaceName, role: &str) -> Result<Node<ipc::Service>, WireError> {
+        // iceoryx2 logs through its own logger; IOX2_LOG_LEVEL overrides this default.
+        iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Warn);
         let name = face.node_name(role);
         let node_name = NodeName::new(&name).map_err(ice("node name", &name))?;
         NodeBuilder::new()

@@ -139,7 +139,7 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
         Ok(())
     })();
     if let Err(e) = spawn_result {
-        let mut all: Vec<(String, Child)> = supports.drain(..).collect();
+        let mut all = std::mem::take(&mut supports);
         all.push(("plant".into(), plant));
         stop_all(&mut all);
         cleanup_face(&face);
