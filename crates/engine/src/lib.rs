@@ -71,6 +71,12 @@ pub struct Engine {
     measurements: Vec<f64>,
     rows: Vec<TraceRow>,
     saturated: Vec<bool>,
+    /// The tick integrated but not yet recorded, with the state it started from and the
+    /// measurements it used.
+    pending: Option<u64>,
+    snapshot: Vec<hydraulics::CylinderState>,
+    measured: Vec<f64>,
+    trajectories: Vec<control::Trajectory>,
     metrics: Metrics,
     nominal_input_gain: f64,
 }
@@ -123,6 +129,10 @@ impl Engine {
             measurements: vec![0.0; n],
             rows: vec![TraceRow::default(); n],
             saturated: vec![false; n],
+            pending: None,
+            snapshot: Vec::with_capacity(n),
+            measured: vec![0.0; n],
+            trajectories: (0..n).map(|j| config.trajectory(j)).collect(),
             metrics: Metrics::new(windows, with_estimation),
             nominal_input_gain: config.controller.nnoc.nominal_input_gain,
             face,
@@ -204,7 +214,8 @@ impl Engine {
             }
             Drivers::Remote => return Err(EngineError::RemoteDrivers),
         }
-        self.advance_with_outputs()
+        self.integrate_outputs()?;
+        Ok(self.record_pending().unwrap_or(&[]))
     }
 
     /// Step 1 of a tick: take every support's measurement for the current tick. A distributed
@@ -225,40 +236,56 @@ impl Engine {
     /// Steps 2–3 of a tick for remote controllers: record `outputs` (one per support, computed
     /// from the measurements of [`Self::measure`]) and integrate the face to the next tick.
     pub fn advance(&mut self, outputs: &[ControlOutput]) -> Result<&[TraceRow], EngineError> {
-        let n = self.outputs.len();
-        if outputs.len() != n {
-            return Err(EngineError::Face(hydraulics::FaceError::LengthMismatch {
-                what: "outputs",
-                expected: n,
-                got: outputs.len(),
-            }));
-        }
-        self.outputs.copy_from_slice(outputs);
-        self.advance_with_outputs()
+        self.integrate(outputs)?;
+        Ok(self.record_pending().unwrap_or(&[]))
     }
 
-    fn advance_with_outputs(&mut self) -> Result<&[TraceRow], EngineError> {
+    /// The critical half of [`Self::advance`]: integrate the face with `outputs` and keep what
+    /// the tick's trace rows need. A distributed plant publishes the next measurements first and
+    /// calls [`Self::record_pending`] while the supports compute.
+    pub fn integrate(&mut self, outputs: &[ControlOutput]) -> Result<(), EngineError> {
+        let n = self.outputs.len();
+        if outputs.len() != n {
+            return Err(EngineError::Face(hydraulics::FaceError::LengthMismatch { what: "outputs", expected: n, got: outputs.len() }));
+        }
+        self.outputs.copy_from_slice(outputs);
+        self.integrate_outputs()
+    }
+
+    fn integrate_outputs(&mut self) -> Result<(), EngineError> {
+        if self.pending.is_some() {
+            self.record_pending();
+        }
         let t = self.config.tick_time_s(self.tick);
-        for ((c, s), out) in self
-            .commands
-            .iter_mut()
-            .zip(self.saturated.iter_mut())
-            .zip(&self.outputs)
-        {
+        for ((c, s), out) in self.commands.iter_mut().zip(self.saturated.iter_mut()).zip(&self.outputs) {
             *c = out.command_v;
             *s = out.saturated;
         }
-        let observations = self.face.observe(&self.commands, t);
+        self.snapshot.clear();
+        self.snapshot.extend_from_slice(self.face.states());
+        // The rows are written later (after the next measure() in a distributed plant).
+        self.measured.copy_from_slice(&self.measurements);
+        self.face.step(&self.commands, t)?;
+        self.pending = Some(self.tick);
+        self.tick += 1;
+        Ok(())
+    }
+
+    /// Trace rows and metrics of the last integrated tick, once (None if already recorded).
+    pub fn record_pending(&mut self) -> Option<&[TraceRow]> {
+        let k = self.pending.take()?;
+        let t = self.config.tick_time_s(k);
+        let observations = self.face.observe_states(&self.snapshot, &self.commands, t);
         for (j, row) in self.rows.iter_mut().enumerate() {
-            let s = self.face.states()[j];
+            let s = self.snapshot[j];
             let o = &observations[j];
             let out = &self.outputs[j];
             *row = TraceRow {
                 t_s: t,
                 support: j,
-                yd_m: self.config.trajectory(j).sample(t).position_m,
+                yd_m: self.trajectories[j].sample(t).position_m,
                 y_m: s.position_m,
-                y_meas_m: self.measurements[j],
+                y_meas_m: self.measured[j],
                 v_mps: s.velocity_mps,
                 a_mps2: o.acceleration_mps2,
                 z: out.estimate.z,
@@ -272,9 +299,7 @@ impl Engine {
             };
         }
         self.metrics.record(&self.rows, &self.saturated);
-        self.face.step(&self.commands, t)?;
-        self.tick += 1;
-        Ok(&self.rows)
+        Some(&self.rows)
     }
 
     /// Final positions of the face, for the final straightness.

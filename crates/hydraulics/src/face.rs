@@ -194,7 +194,13 @@ impl Face {
     /// Acceleration, jerk (with `commands_v` applied from now on) and coupling force of every
     /// cylinder at time `t_s`, from the exact derivatives of Eqs. (1)–(3).
     pub fn observe(&self, commands_v: &[f64], t_s: f64) -> Vec<CylinderObservation> {
-        let n = self.states.len();
+        self.observe_states(&self.states, commands_v, t_s)
+    }
+
+    /// [`Self::observe`] for given states of this face (e.g. a snapshot taken before a step).
+    pub fn observe_states(&self, states: &[CylinderState], commands_v: &[f64], t_s: f64) -> Vec<CylinderObservation> {
+        let n = states.len().min(self.states.len());
+        let states = &states[..n];
         let loads: Vec<CylinderLoad> = self
             .disturbances
             .iter()
@@ -212,7 +218,7 @@ impl Face {
         face_rates(
             &self.params,
             &self.coupling,
-            &self.states,
+            states,
             &commands,
             &loads,
             &mut joints,
@@ -224,7 +230,7 @@ impl Face {
             if i == 0 {
                 return 0.0;
             }
-            let (a, b) = (&self.states[i], &self.states[i - 1]);
+            let (a, b) = (&states[i], &states[i - 1]);
             self.coupling.joint_force_rate_n_s(
                 a.position_m - b.position_m,
                 a.velocity_mps - b.velocity_mps,

@@ -43,3 +43,13 @@ pub fn raise_fd_limit() -> std::io::Result<u64> {
     }
     Ok(limit.rlim_cur)
 }
+
+/// Put this process under SCHED_BATCH: the kernel then never lets it preempt a running task
+/// when it wakes up. A support woken by the plant's broadcast would otherwise preempt the plant
+/// in the middle of its wake-up loop, serialising the tick.
+pub fn set_batch_scheduling() -> std::io::Result<()> {
+    let param = libc::sched_param { sched_priority: 0 };
+    // SAFETY: sched_setscheduler on this process (pid 0) with a valid sched_param for
+    // SCHED_BATCH (priority must be 0).
+    if unsafe { libc::sched_setscheduler(0, libc::SCHED_BATCH, &param) } == 0 { Ok(()) } else { Err(std::io::Error::last_os_error()) }
+}

@@ -97,6 +97,12 @@ pub type CommandSubscriber = Subscriber<ipc::Service, Command, ()>;
 pub type EstimatePublisher = Publisher<ipc::Service, Estimate, ()>;
 pub type EstimateSubscriber = Subscriber<ipc::Service, Estimate, ()>;
 
+/// iceoryx2 logs through its own logger (to stderr); keep it to errors unless IOX2_LOG_LEVEL
+/// says otherwise. Call before the first iceoryx2 call of a process.
+pub fn quiet_iceoryx_logs() {
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
+}
+
 /// Opens (or creates) the services of one face with limits for up to `max_supports` supports.
 #[derive(Debug)]
 pub struct FaceServices<'a> {
@@ -121,8 +127,6 @@ impl<'a> FaceServices<'a> {
     /// Create an iceoryx2 node named for this face and role, without iceoryx2's own signal
     /// handler (the services install theirs and decide how to stop).
     pub fn node(face: &FaceName, role: &str) -> Result<Node<ipc::Service>, WireError> {
-        // iceoryx2 logs through its own logger; IOX2_LOG_LEVEL overrides this default.
-        iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Warn);
         let name = face.node_name(role);
         let node_name = NodeName::new(&name).map_err(ice("node name", &name))?;
         NodeBuilder::new()

@@ -359,38 +359,31 @@ impl LockstepBlock {
     }
 
     /// Wait until every support in `waiting_for` has completed `generation`, or `timeout`.
-    pub fn wait_done(
-        &self,
-        generation: u32,
-        waiting_for: &[usize],
-        timeout: Duration,
-    ) -> DoneOutcome {
+    ///
+    /// The done counter says when to look; the per-support slots say what is true. The slots are
+    /// read (one cache line each, written by other cores) only once the count is reached or a
+    /// bounded sleep ends, not on every wake-up.
+    pub fn wait_done(&self, generation: u32, waiting_for: &[usize], timeout: Duration) -> DoneOutcome {
         let h = self.header();
+        let expected = waiting_for.len() as u32;
         let deadline = Instant::now() + timeout;
+        let all_done = || waiting_for.iter().all(|&j| self.slot(j).done_generation.load(Ordering::Acquire) == generation);
         loop {
             let seen = h.done.load(Ordering::Acquire);
-            let pending = waiting_for
-                .iter()
-                .any(|&j| self.slot(j).done_generation.load(Ordering::Acquire) != generation);
-            if !pending {
+            let now = Instant::now();
+            if (seen >= expected || now >= deadline) && all_done() {
                 return DoneOutcome::AllDone;
             }
-            let now = Instant::now();
             if now >= deadline {
-                let missing = waiting_for
-                    .iter()
-                    .copied()
-                    .filter(|&j| self.slot(j).done_generation.load(Ordering::Acquire) != generation)
-                    .collect();
+                let missing = waiting_for.iter().copied().filter(|&j| self.slot(j).done_generation.load(Ordering::Acquire) != generation).collect();
                 return DoneOutcome::Missing(missing);
             }
-            // Sleeps until some support bumps `done` (or a bounded slice of the deadline passes,
-            // so a support that finished without reaching the count is noticed too).
-            futex_wait(
-                &h.done,
-                seen,
-                (deadline - now).min(Duration::from_millis(50)),
-            );
+            // Sleeps until some support bumps `done`; the 50 ms cap notices supports whose
+            // increments were eaten by a stale count.
+            futex_wait(&h.done, seen, (deadline - now).min(Duration::from_millis(50)));
+            if h.done.load(Ordering::Acquire) == seen && Instant::now() < deadline && all_done() {
+                return DoneOutcome::AllDone;
+            }
         }
     }
 

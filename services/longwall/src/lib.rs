@@ -17,6 +17,7 @@ pub fn init_logging() {
         )
         .with_writer(std::io::stderr)
         .init();
+    wire::services::quiet_iceoryx_logs();
 }
 
 /// Run a fallible main, printing the error chain and mapping it to a failure exit code.

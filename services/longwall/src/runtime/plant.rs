@@ -144,6 +144,12 @@ pub fn run(args: &PlantArgs) -> Result<ExitCode> {
         waiting.clear();
         waiting.extend((0..n).filter(|&j| live[j]));
         let generation = block.begin_tick(waiting.len());
+        // The previous tick's rows and metrics are written while the supports compute.
+        if let Some(rows) = engine.record_pending()
+            && (k - 1) % every == 0
+        {
+            trace.write_rows(rows)?;
+        }
         if let DoneOutcome::Missing(lost) = block.wait_done(generation, &waiting, liveness) {
             for j in lost {
                 tracing::warn!(
@@ -178,10 +184,13 @@ pub fn run(args: &PlantArgs) -> Result<ExitCode> {
                 }
             }
         }
-        let rows = engine.advance(&outputs)?;
-        if k % every == 0 {
-            trace.write_rows(rows)?;
-        }
+        engine.integrate(&outputs)?;
+    }
+    let last = engine.tick().saturating_sub(1);
+    if let Some(rows) = engine.record_pending()
+        && last % every == 0
+    {
+        trace.write_rows(rows)?;
     }
     let wall_s = loop_started.elapsed().as_secs_f64();
     block.stop();

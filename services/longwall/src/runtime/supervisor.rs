@@ -167,7 +167,11 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
                 && let Ok(Some(status)) = c.try_wait()
             {
                 reported[j] = true;
-                tracing::warn!("{name} exited early: {status}");
+                if status.success() {
+                    tracing::debug!("{name} exited: {status}");
+                } else {
+                    tracing::warn!("{name} exited early: {status}");
+                }
             }
         }
         std::thread::sleep(Duration::from_millis(10));

@@ -46,6 +46,9 @@ pub fn run(args: &SupportArgs) -> Result<ExitCode> {
         );
     }
     raise_fd_limit();
+    if let Err(e) = wire::process::set_batch_scheduling() {
+        tracing::debug!("SCHED_BATCH refused: {e}");
+    }
     let face = FaceName::new(&args.face)?;
     let stop = stop_flag();
 
