@@ -1,1 +1,344 @@
-//! placeholder
+//! End-to-end tests of the distributed runtime: the real `longwall`, `longwall-plant` and
+//! `longwall-support` binaries, each test under its own face name (so tests run in parallel),
+//! each child under a watchdog (a hung process fails the test instead of hanging CI), and each
+//! test checking that its face left nothing in /dev/shm or in iceoryx2's directory.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
+
+const LONGWALL: &str = env!("CARGO_BIN_EXE_longwall");
+const SUPPORT: &str = env!("CARGO_BIN_EXE_longwall-support");
+
+fn face_name(test: &str) -> String {
+    format!("t{}-{test}", std::process::id())
+}
+
+fn scratch(face: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("longwall-e2e-{face}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    dir
+}
+
+/// Wait for a child, killing it and failing the test after `limit`.
+fn wait_with_watchdog(child: &mut Child, limit: Duration, what: &str) -> ExitStatus {
+    let deadline = Instant::now() + limit;
+    loop {
+        if let Some(status) = child.try_wait().expect("try_wait") {
+            return status;
+        }
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{what} did not finish within {} s", limit.as_secs());
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn run_to_end(args: &[&str], limit: Duration) -> (ExitStatus, String) {
+    let mut child = Command::new(LONGWALL)
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn longwall");
+    let status = wait_with_watchdog(&mut child, limit, &format!("longwall {args:?}"));
+    let mut stderr = String::new();
+    if let Some(mut e) = child.stderr.take() {
+        use std::io::Read;
+        let _ = e.read_to_string(&mut stderr);
+    }
+    (status, stderr)
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("summary.json"))
+        .unwrap_or_else(|e| panic!("{}/summary.json: {e}", dir.display()));
+    serde_json::from_str(&text).expect("summary is JSON")
+}
+
+/// Every file this face could have left: iceoryx2's (by the face's file prefix) and the block.
+fn leftovers(face: &str) -> Vec<PathBuf> {
+    let prefix = format!("iox2_lw_{face}_");
+    let block = format!("longwall-{face}.lockstep");
+    let mut found = Vec::new();
+    let mut dirs = vec![PathBuf::from("/dev/shm"), PathBuf::from("/tmp/iceoryx2")];
+    while let Some(dir) = dirs.pop() {
+        let Ok(entries) = std::fs::read_dir(&dir) else {
+            continue;
+        };
+        for entry in entries.flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            if entry.file_type().is_ok_and(|t| t.is_dir()) {
+                dirs.push(entry.path());
+            } else if name.starts_with(&prefix) || name == block {
+                found.push(entry.path());
+            }
+        }
+    }
+    found
+}
+
+fn assert_clean(face: &str) {
+    let left = leftovers(face);
+    assert!(left.is_empty(), "face {face} left files behind: {left:?}");
+}
+
+fn wait_until(limit: Duration, what: &str, mut ready: impl FnMut() -> bool) {
+    let deadline = Instant::now() + limit;
+    while !ready() {
+        assert!(Instant::now() < deadline, "timed out waiting for {what}");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// `longwall run` and `longwall sim` produce the same trace, bit for bit.
+fn assert_run_equals_sim(test: &str, scenario: &[&str]) {
+    let face = face_name(test);
+    let dir = scratch(&face);
+    let (sim_dir, run_dir) = (dir.join("sim"), dir.join("run"));
+    let mut sim_args = vec!["sim", "--quiet", "--out", sim_dir.to_str().expect("utf8")];
+    sim_args.extend_from_slice(scenario);
+    let (status, err) = run_to_end(&sim_args, Duration::from_secs(120));
+    assert!(status.success(), "sim failed: {err}");
+    let mut run_args = vec![
+        "run",
+        "--quiet",
+        "--face",
+        &face,
+        "--out",
+        run_dir.to_str().expect("utf8"),
+    ];
+    run_args.extend_from_slice(scenario);
+    let (status, err) = run_to_end(&run_args, Duration::from_secs(240));
+    assert!(status.success(), "run failed: {err}");
+    let (s, r) = (summary(&sim_dir), summary(&run_dir));
+    assert_eq!(r["mode"], "lockstep");
+    assert_eq!(r["complete"], true);
+    assert_eq!(s["ticks"], r["ticks"]);
+    assert_eq!(
+        s["trace_sha256"], r["trace_sha256"],
+        "{test}: the distributed run differs from the engine"
+    );
+    assert_eq!(r["faults"]["missed_commands"], 0);
+    assert!(
+        r["runtime"]["ticks_per_s"]
+            .as_f64()
+            .is_some_and(|t| t > 0.0)
+    );
+    assert!(r["runtime"]["startup_s"].as_f64().is_some());
+    assert_clean(&face);
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn paper_sine_nnoc_run_equals_sim() {
+    assert_run_equals_sim("sine-nnoc", &["--preset", "paper-sine", "--duration", "3"]);
+}
+
+#[test]
+fn paper_sine_pi_run_equals_sim() {
+    assert_run_equals_sim(
+        "sine-pi",
+        &[
+            "--preset",
+            "paper-sine",
+            "--duration",
+            "3",
+            "--controller",
+            "pi",
+        ],
+    );
+}
+
+#[test]
+fn paper_rig_nnoc_and_pi_run_equal_sim() {
+    assert_run_equals_sim("rig-nnoc", &["--preset", "paper-rig"]);
+    assert_run_equals_sim("rig-pi", &["--preset", "paper-rig", "--controller", "pi"]);
+}
+
+#[test]
+fn face_of_50_run_equals_sim() {
+    assert_run_equals_sim(
+        "face-nnoc",
+        &["--preset", "face", "--supports", "50", "--duration", "4"],
+    );
+    assert_run_equals_sim(
+        "face-pi",
+        &[
+            "--preset",
+            "face",
+            "--supports",
+            "50",
+            "--duration",
+            "4",
+            "--controller",
+            "pi",
+        ],
+    );
+}
+
+/// A second process for a running support id, and a process with another config, are refused;
+/// Ctrl-C stops the face, marks the run incomplete and leaves nothing behind.
+#[test]
+fn intruders_are_refused_and_an_interrupted_run_cleans_up() {
+    let face = face_name("intruders");
+    let dir = scratch(&face);
+    let run_dir = dir.join("run");
+    let mut run = Command::new(LONGWALL)
+        .args([
+            "run",
+            "--quiet",
+            "--preset",
+            "face",
+            "--supports",
+            "3",
+            "--duration",
+            "600",
+            "--face",
+            &face,
+            "--out",
+            run_dir.to_str().expect("utf8"),
+        ])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .spawn()
+        .expect("spawn run");
+    let block = PathBuf::from(format!("/dev/shm/longwall-{face}.lockstep"));
+    wait_until(Duration::from_secs(60), "the face to start", || {
+        block.exists() && run_dir.join("trace.csv").exists()
+    });
+
+    let config = run_dir.join("config.toml");
+    let duplicate = Command::new(SUPPORT)
+        .args([
+            "--config",
+            config.to_str().expect("utf8"),
+            "--face",
+            &face,
+            "--id",
+            "1",
+        ])
+        .output()
+        .expect("spawn duplicate");
+    assert!(
+        !duplicate.status.success(),
+        "a second support 1 must be refused"
+    );
+    let err = String::from_utf8_lossy(&duplicate.stderr);
+    assert!(
+        err.contains("support 1") && err.contains("already"),
+        "unclear refusal: {err}"
+    );
+
+    let foreign = dir.join("foreign.toml");
+    let text = std::fs::read_to_string(&config).expect("config");
+    std::fs::write(&foreign, text.replacen("seed = 1", "seed = 2", 1)).expect("write");
+    let stranger = Command::new(SUPPORT)
+        .args([
+            "--config",
+            foreign.to_str().expect("utf8"),
+            "--face",
+            &face,
+            "--id",
+            "2",
+        ])
+        .output()
+        .expect("spawn stranger");
+    assert!(
+        !stranger.status.success(),
+        "a support with another config must be refused"
+    );
+    let err = String::from_utf8_lossy(&stranger.stderr);
+    assert!(err.contains("fingerprint"), "unclear refusal: {err}");
+
+    assert!(
+        Command::new("kill")
+            .args(["-INT", &run.id().to_string()])
+            .status()
+            .expect("kill")
+            .success()
+    );
+    let status = wait_with_watchdog(&mut run, Duration::from_secs(60), "the interrupted run");
+    assert_eq!(
+        status.code(),
+        Some(130),
+        "an interrupted run exits with 130"
+    );
+    let s = summary(&run_dir);
+    assert_eq!(s["complete"], false);
+    assert!(s["ticks"].as_u64().is_some_and(|t| t > 0));
+    assert_clean(&face);
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// A support killed with SIGKILL mid-run: the plant declares it lost after the liveness
+/// timeout, gives it the safe command, finishes the run; the supervisor removes what the dead
+/// process left in shared memory.
+#[test]
+fn a_killed_support_is_survived_and_cleaned_up() {
+    let face = face_name("killed");
+    let dir = scratch(&face);
+    let run_dir = dir.join("run");
+    let mut run = Command::new(LONGWALL)
+        .args([
+            "run",
+            "--quiet",
+            "--preset",
+            "face",
+            "--supports",
+            "3",
+            "--duration",
+            "30",
+            "--face",
+            &face,
+            "--out",
+            run_dir.to_str().expect("utf8"),
+        ])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .spawn()
+        .expect("spawn run");
+    let block = PathBuf::from(format!("/dev/shm/longwall-{face}.lockstep"));
+    wait_until(Duration::from_secs(60), "the face to start", || {
+        block.exists() && run_dir.join("trace.csv").exists()
+    });
+    let pgrep = Command::new("pgrep")
+        .args(["-f", &format!("longwall-support.*--face {face} --id 1")])
+        .output()
+        .expect("pgrep");
+    let pid = String::from_utf8_lossy(&pgrep.stdout)
+        .lines()
+        .next()
+        .map(str::to_owned)
+        .expect("support 1 is running");
+    assert!(
+        Command::new("kill")
+            .args(["-KILL", &pid])
+            .status()
+            .expect("kill")
+            .success()
+    );
+    let status = wait_with_watchdog(
+        &mut run,
+        Duration::from_secs(180),
+        "the run with a killed support",
+    );
+    assert!(
+        status.success(),
+        "the run must complete without support 1: {status}"
+    );
+    let s = summary(&run_dir);
+    assert_eq!(s["complete"], true);
+    assert!(
+        s["faults"]["missed_commands"]
+            .as_u64()
+            .is_some_and(|m| m > 0),
+        "the dead support's ticks are counted as missed"
+    );
+    assert_clean(&face);
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -246,7 +246,11 @@ impl Engine {
     pub fn integrate(&mut self, outputs: &[ControlOutput]) -> Result<(), EngineError> {
         let n = self.outputs.len();
         if outputs.len() != n {
-            return Err(EngineError::Face(hydraulics::FaceError::LengthMismatch { what: "outputs", expected: n, got: outputs.len() }));
+            return Err(EngineError::Face(hydraulics::FaceError::LengthMismatch {
+                what: "outputs",
+                expected: n,
+                got: outputs.len(),
+            }));
         }
         self.outputs.copy_from_slice(outputs);
         self.integrate_outputs()
@@ -257,7 +261,12 @@ impl Engine {
             self.record_pending();
         }
         let t = self.config.tick_time_s(self.tick);
-        for ((c, s), out) in self.commands.iter_mut().zip(self.saturated.iter_mut()).zip(&self.outputs) {
+        for ((c, s), out) in self
+            .commands
+            .iter_mut()
+            .zip(self.saturated.iter_mut())
+            .zip(&self.outputs)
+        {
             *c = out.command_v;
             *s = out.saturated;
         }

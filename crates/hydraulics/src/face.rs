@@ -198,7 +198,12 @@ impl Face {
     }
 
     /// [`Self::observe`] for given states of this face (e.g. a snapshot taken before a step).
-    pub fn observe_states(&self, states: &[CylinderState], commands_v: &[f64], t_s: f64) -> Vec<CylinderObservation> {
+    pub fn observe_states(
+        &self,
+        states: &[CylinderState],
+        commands_v: &[f64],
+        t_s: f64,
+    ) -> Vec<CylinderObservation> {
         let n = states.len().min(self.states.len());
         let states = &states[..n];
         let loads: Vec<CylinderLoad> = self

@@ -8,7 +8,18 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use wire::{Estimate, FaceName, FaceServices, LockstepBlock, Measurement, PROTOCOL_VERSION};
 
 fn estimate() -> Estimate {
-    Estimate { protocol: PROTOCOL_VERSION, support: 0, fingerprint: 1, tick: 0, t_s: 0.0, z: [0.0; 4], phi_hat: 0.0, command_v: 0.0, active: 0, reserved: 0 }
+    Estimate {
+        protocol: PROTOCOL_VERSION,
+        support: 0,
+        fingerprint: 1,
+        tick: 0,
+        t_s: 0.0,
+        z: [0.0; 4],
+        phi_hat: 0.0,
+        command_v: 0.0,
+        active: 0,
+        reserved: 0,
+    }
 }
 
 fn wire_ops(c: &mut Criterion) {
@@ -28,17 +39,36 @@ fn wire_ops(c: &mut Criterion) {
             black_box(subscriber.receive().expect("receive").map(|s| s.tick));
         })
     });
-    group.bench_function("receive_empty", |b| b.iter(|| black_box(subscriber.receive().expect("receive").is_some())));
+    group.bench_function("receive_empty", |b| {
+        b.iter(|| black_box(subscriber.receive().expect("receive").is_some()))
+    });
     let n = 200;
-    let measurements = services.measurement_publisher(n).expect("measurement publisher");
-    let subs: Vec<_> = (0..n).map(|_| services.measurement_subscriber().expect("subscriber")).collect();
+    let measurements = services
+        .measurement_publisher(n)
+        .expect("measurement publisher");
+    let subs: Vec<_> = (0..n)
+        .map(|_| services.measurement_subscriber().expect("subscriber"))
+        .collect();
     group.bench_function("measurement_slice_200_to_200_subscribers", |b| {
         b.iter(|| {
             let s = measurements.loan_slice_uninit(n).expect("loan");
-            let s = s.write_from_fn(|j| Measurement { protocol: PROTOCOL_VERSION, support: j as u32, fingerprint: 1, tick: 0, t_s: 0.0, position_m: 0.0, flags: 0, reserved: 0 });
+            let s = s.write_from_fn(|j| Measurement {
+                protocol: PROTOCOL_VERSION,
+                support: j as u32,
+                fingerprint: 1,
+                tick: 0,
+                t_s: 0.0,
+                position_m: 0.0,
+                flags: 0,
+                reserved: 0,
+            });
             s.send().expect("send");
             for sub in &subs {
-                black_box(sub.receive().expect("receive").map(|s| s.payload()[7].position_m));
+                black_box(
+                    sub.receive()
+                        .expect("receive")
+                        .map(|s| s.payload()[7].position_m),
+                );
             }
         })
     });
@@ -51,7 +81,9 @@ fn wire_ops(c: &mut Criterion) {
             let b = LockstepBlock::open(&face).expect("open");
             let mut last = b.generation();
             loop {
-                let Some(g) = b.wait_generation(last, Duration::from_millis(100)) else { continue };
+                let Some(g) = b.wait_generation(last, Duration::from_millis(100)) else {
+                    continue;
+                };
                 last = g;
                 if b.is_stopped() {
                     return;

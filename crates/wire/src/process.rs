@@ -51,5 +51,9 @@ pub fn set_batch_scheduling() -> std::io::Result<()> {
     let param = libc::sched_param { sched_priority: 0 };
     // SAFETY: sched_setscheduler on this process (pid 0) with a valid sched_param for
     // SCHED_BATCH (priority must be 0).
-    if unsafe { libc::sched_setscheduler(0, libc::SCHED_BATCH, &param) } == 0 { Ok(()) } else { Err(std::io::Error::last_os_error()) }
+    if unsafe { libc::sched_setscheduler(0, libc::SCHED_BATCH, &param) } == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
 }

@@ -69,6 +69,22 @@ impl FaceName {
         format!("longwall/{}/support/{support}/estimate", self.0)
     }
 
+    /// Prefix of every file iceoryx2 creates for this face (in /dev/shm and its root
+    /// directory), so that one face's resources can be told from another's and cleaned alone.
+    pub fn file_prefix(&self) -> String {
+        format!("iox2_lw_{}_", self.0)
+    }
+
+    /// The iceoryx2 config of this face: the global one with the face's file prefix. Every
+    /// process of the face, and any monitor, must use the same prefix to see its services.
+    pub fn iceoryx_config(&self) -> Result<Config, WireError> {
+        let mut config = Config::global_config().clone();
+        let prefix = self.file_prefix();
+        config.global.prefix =
+            FileName::new(prefix.as_bytes()).map_err(ice("file prefix", &prefix))?;
+        Ok(config)
+    }
+
     /// Node name of a process of this face.
     pub fn node_name(&self, role: &str) -> String {
         format!("longwall/{}/{role}", self.0)
@@ -129,7 +145,9 @@ impl<'a> FaceServices<'a> {
     pub fn node(face: &FaceName, role: &str) -> Result<Node<ipc::Service>, WireError> {
         let name = face.node_name(role);
         let node_name = NodeName::new(&name).map_err(ice("node name", &name))?;
+        let config = face.iceoryx_config()?;
         NodeBuilder::new()
+            .config(&config)
             .name(&node_name)
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
@@ -274,11 +292,14 @@ impl<'a> FaceServices<'a> {
     }
 }
 
-/// Remove what dead processes of any face left behind (iceoryx2 does not do it for survivors).
+/// Remove what dead processes of a face left behind (iceoryx2 does not do it for survivors).
 /// Returns how many dead nodes were cleaned.
-pub fn cleanup_dead_nodes() -> usize {
+pub fn cleanup_dead_nodes(face: &FaceName) -> usize {
+    let Ok(config) = face.iceoryx_config() else {
+        return 0;
+    };
     let mut cleaned = 0;
-    let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+    let _ = Node::<ipc::Service>::list(&config, |state| {
         if let NodeState::<ipc::Service>::Dead(view) = state
             && view.try_remove_stale_resources().is_ok()
         {
@@ -302,4 +323,35 @@ mod tests {
         let f = FaceName::new("f").expect("valid");
         assert_eq!(f.command(3), "longwall/f/support/3/command");
     }
+}
+
+/// After every process of a face has exited and [`cleanup_dead_nodes`] ran: remove whatever
+/// files with the face's prefix remain (iceoryx2 keeps a per-prefix management segment in
+/// /dev/shm). Returns how many files were removed.
+pub fn remove_face_files(face: &FaceName) -> usize {
+    let prefix = face.file_prefix();
+    let mut removed = 0;
+    let mut dirs = vec![std::path::PathBuf::from("/dev/shm")];
+    if let Ok(config) = face.iceoryx_config() {
+        dirs.push(std::path::PathBuf::from(
+            config.global.root_path().to_string(),
+        ));
+    }
+    while let Some(dir) = dirs.pop() {
+        let Ok(entries) = std::fs::read_dir(&dir) else {
+            continue;
+        };
+        for entry in entries.flatten() {
+            let path = entry.path();
+            let is_ours = entry.file_name().to_string_lossy().starts_with(&prefix);
+            match entry.file_type() {
+                Ok(t) if t.is_dir() && dir.as_os_str() != "/dev/shm" => dirs.push(path),
+                Ok(t) if t.is_file() && is_ours && std::fs::remove_file(&path).is_ok() => {
+                    removed += 1
+                }
+                _ => {}
+            }
+        }
+    }
+    removed
 }

@@ -363,11 +363,20 @@ impl LockstepBlock {
     /// The done counter says when to look; the per-support slots say what is true. The slots are
     /// read (one cache line each, written by other cores) only once the count is reached or a
     /// bounded sleep ends, not on every wake-up.
-    pub fn wait_done(&self, generation: u32, waiting_for: &[usize], timeout: Duration) -> DoneOutcome {
+    pub fn wait_done(
+        &self,
+        generation: u32,
+        waiting_for: &[usize],
+        timeout: Duration,
+    ) -> DoneOutcome {
         let h = self.header();
         let expected = waiting_for.len() as u32;
         let deadline = Instant::now() + timeout;
-        let all_done = || waiting_for.iter().all(|&j| self.slot(j).done_generation.load(Ordering::Acquire) == generation);
+        let all_done = || {
+            waiting_for
+                .iter()
+                .all(|&j| self.slot(j).done_generation.load(Ordering::Acquire) == generation)
+        };
         loop {
             let seen = h.done.load(Ordering::Acquire);
             let now = Instant::now();
@@ -375,12 +384,20 @@ impl LockstepBlock {
                 return DoneOutcome::AllDone;
             }
             if now >= deadline {
-                let missing = waiting_for.iter().copied().filter(|&j| self.slot(j).done_generation.load(Ordering::Acquire) != generation).collect();
+                let missing = waiting_for
+                    .iter()
+                    .copied()
+                    .filter(|&j| self.slot(j).done_generation.load(Ordering::Acquire) != generation)
+                    .collect();
                 return DoneOutcome::Missing(missing);
             }
             // Sleeps until some support bumps `done`; the 50 ms cap notices supports whose
             // increments were eaten by a stale count.
-            futex_wait(&h.done, seen, (deadline - now).min(Duration::from_millis(50)));
+            futex_wait(
+                &h.done,
+                seen,
+                (deadline - now).min(Duration::from_millis(50)),
+            );
             if h.done.load(Ordering::Acquire) == seen && Instant::now() < deadline && all_done() {
                 return DoneOutcome::AllDone;
             }

@@ -67,10 +67,14 @@ fn stop_all(children: &mut [(String, Child)]) -> usize {
     killed
 }
 
-/// Remove every trace of the face's dead processes.
-pub fn cleanup_face(face: &FaceName) -> usize {
-    let nodes = wire::services::cleanup_dead_nodes();
+/// Remove every trace of the face's dead processes; with `finished`, also the files iceoryx2
+/// keeps for the face's prefix (every process of the face has exited).
+pub fn cleanup_face(face: &FaceName, finished: bool) -> usize {
+    let nodes = wire::services::cleanup_dead_nodes(face);
     wire::sync::remove_stale_block(face);
+    if finished {
+        wire::services::remove_face_files(face);
+    }
     nodes
 }
 
@@ -89,7 +93,7 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
     )?;
     let plant_bin = sibling_binary("longwall-plant")?;
     let support_bin = sibling_binary("longwall-support")?;
-    let stale = cleanup_face(&face);
+    let stale = cleanup_face(&face, false);
     if stale > 0 {
         tracing::info!(stale, "removed resources of dead iceoryx2 nodes");
     }
@@ -142,7 +146,7 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
         let mut all = std::mem::take(&mut supports);
         all.push(("plant".into(), plant));
         stop_all(&mut all);
-        cleanup_face(&face);
+        cleanup_face(&face, true);
         return Err(e);
     }
     tracing::info!(
@@ -179,7 +183,7 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
     let plant_done = Instant::now();
     let killed = stop_all(&mut supports);
     let shutdown_s = plant_done.elapsed().as_secs_f64();
-    let cleaned = cleanup_face(&face);
+    let cleaned = cleanup_face(&face, true);
     tracing::info!(shutdown_s, killed, cleaned, "face stopped");
 
     let summary_path = dir.join("summary.json");
