@@ -100,6 +100,9 @@ fn wire_ops(c: &mut Criterion) {
     });
     block.stop();
     let _ = worker.join();
+    drop((publisher, subscriber, measurements, subs, block));
+    drop(node);
+    wire::services::remove_face_files(&face);
 }
 
 criterion_group!(benches, wire_ops);

@@ -310,21 +310,6 @@ pub fn cleanup_dead_nodes(face: &FaceName) -> usize {
     cleaned
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn face_names_are_checked() {
-        assert!(FaceName::new("test-face_1").is_ok());
-        for bad in ["", "a/b", "with space", &"x".repeat(49)] {
-            assert!(FaceName::new(bad).is_err(), "{bad:?}");
-        }
-        let f = FaceName::new("f").expect("valid");
-        assert_eq!(f.command(3), "longwall/f/support/3/command");
-    }
-}
-
 /// After every process of a face has exited and [`cleanup_dead_nodes`] ran: remove whatever
 /// files with the face's prefix remain (iceoryx2 keeps a per-prefix management segment in
 /// /dev/shm). Returns how many files were removed.
@@ -354,4 +339,19 @@ pub fn remove_face_files(face: &FaceName) -> usize {
         }
     }
     removed
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn face_names_are_checked() {
+        assert!(FaceName::new("test-face_1").is_ok());
+        for bad in ["", "a/b", "with space", &"x".repeat(49)] {
+            assert!(FaceName::new(bad).is_err(), "{bad:?}");
+        }
+        let f = FaceName::new("f").expect("valid");
+        assert_eq!(f.command(3), "longwall/f/support/3/command");
+    }
 }
