@@ -342,3 +342,75 @@ fn a_killed_support_is_survived_and_cleaned_up() {
     assert_clean(&face);
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// The lockstep benchmark runs in a short mode and writes the promised fields (no timing is
+/// asserted: benchmarks report numbers, tests check behaviour).
+#[test]
+fn lockstep_bench_writes_its_report() {
+    let face = face_name("bench");
+    let dir = scratch(&face);
+    let mut child = Command::new(LONGWALL)
+        .args([
+            "bench",
+            "lockstep",
+            "--supports",
+            "1,3",
+            "--ticks",
+            "200",
+            "--out",
+            dir.to_str().expect("utf8"),
+        ])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .spawn()
+        .expect("spawn bench");
+    let bench_pid = child.id();
+    let status = wait_with_watchdog(
+        &mut child,
+        Duration::from_secs(120),
+        "longwall bench lockstep",
+    );
+    assert!(status.success(), "bench failed: {status}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("bench.json")).expect("bench.json"))
+            .expect("json");
+    assert_eq!(report["bench"], "lockstep");
+    assert!(report["command"].is_string());
+    assert!(
+        report["machine"]["cores"].as_u64().is_some_and(|c| c >= 1)
+            && report["machine"]["load1"].is_number()
+    );
+    let results = report["results"].as_array().expect("results");
+    assert_eq!(results.len(), 4, "engine and iceoryx2 for N = 1 and 3");
+    for r in results {
+        for key in [
+            "transport",
+            "supports",
+            "samples",
+            "p50_us",
+            "p99_us",
+            "p999_us",
+            "max_us",
+            "ticks_per_s",
+        ] {
+            assert!(r.get(key).is_some(), "result lacks `{key}`: {r}");
+        }
+        assert!(r["samples"].as_u64().is_some_and(|s| s >= 199), "{r}");
+        assert!(
+            r["p50_us"].as_f64().unwrap_or(-1.0) <= r["max_us"].as_f64().unwrap_or(-2.0),
+            "{r}"
+        );
+    }
+    assert_eq!(
+        results
+            .iter()
+            .filter(|r| r["transport"] == "iceoryx2")
+            .count(),
+        2
+    );
+    assert!(dir.join("bench.csv").exists());
+    for n in [1, 3] {
+        assert_clean(&format!("bench{bench_pid}-{n}"));
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}

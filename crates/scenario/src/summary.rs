@@ -50,6 +50,9 @@ pub struct Runtime {
     /// Wall time per support per tick, µs.
     #[serde(default)]
     pub support_tick_us: f64,
+    /// Percentiles of the wall time of one tick, µs (p50, p99, p99.9, max).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tick_us: Option<TickPercentiles>,
     /// Distributed runs: from the plant's start until every support had joined, s.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub startup_s: Option<f64>,
@@ -70,8 +73,56 @@ impl Runtime {
             } else {
                 0.0
             },
+            tick_us: None,
             startup_s: None,
             shutdown_s: None,
         }
+    }
+}
+
+/// Tick-time percentiles, µs.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct TickPercentiles {
+    pub samples: u64,
+    pub p50_us: f64,
+    pub p99_us: f64,
+    pub p999_us: f64,
+    pub max_us: f64,
+}
+
+impl TickPercentiles {
+    /// Nearest-rank percentiles of `samples_us` (sorted in place).
+    pub fn of(samples_us: &mut [f64]) -> Option<Self> {
+        if samples_us.is_empty() {
+            return None;
+        }
+        samples_us.sort_by(f64::total_cmp);
+        let rank = |p: f64| {
+            samples_us
+                [((p * samples_us.len() as f64).ceil() as usize).clamp(1, samples_us.len()) - 1]
+        };
+        Some(Self {
+            samples: samples_us.len() as u64,
+            p50_us: rank(0.5),
+            p99_us: rank(0.99),
+            p999_us: rank(0.999),
+            max_us: rank(1.0),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nearest_rank_percentiles() {
+        let mut xs: Vec<f64> = (1..=1000).rev().map(f64::from).collect();
+        let p = TickPercentiles::of(&mut xs).expect("samples");
+        assert_eq!(
+            (p.p50_us, p.p99_us, p.p999_us, p.max_us, p.samples),
+            (500.0, 990.0, 999.0, 1000.0, 1000)
+        );
+        assert!(TickPercentiles::of(&mut []).is_none());
     }
 }

@@ -25,6 +25,9 @@ pub enum Command {
     Sim(SimArgs),
     /// Run a scenario distributed: a plant process and one process per support over iceoryx2.
     Run(RunArgs),
+    /// Benchmarks of the runtime.
+    #[command(subcommand)]
+    Bench(crate::bench::BenchCommand),
     /// Validate a config file and print its fingerprint.
     Check {
         /// The config file (TOML).
@@ -118,6 +121,7 @@ pub struct RunArgs {
 pub fn dispatch(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Run(args) => crate::runtime::supervisor::run(&args),
+        Command::Bench(command) => crate::bench::run(&command),
         Command::Sim(args) => crate::sim::run(&args),
         Command::Check { config } => {
             let text = std::fs::read_to_string(&config)

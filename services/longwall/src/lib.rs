@@ -2,6 +2,7 @@
 //! loops of the plant and support processes. The binaries (`longwall`, `longwall-plant` in
 //! services/plant, `longwall-support` in services/support) are thin mains over this library.
 
+pub mod bench;
 pub mod cli;
 pub mod paper;
 pub mod rundir;

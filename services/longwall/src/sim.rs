@@ -1,8 +1,7 @@
 //! `longwall sim`: the in-process engine, tick by tick, into a run directory.
 
 use std::process::ExitCode;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
@@ -39,20 +38,15 @@ pub fn run(args: &SimArgs) -> Result<ExitCode> {
     )?;
     rundir::write_text(&dir, "config.toml", &config.to_toml())?;
 
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = Arc::clone(&stop);
-        // A second handler cannot be installed in one process; then Ctrl-C simply kills it.
-        if let Err(e) = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst)) {
-            tracing::warn!("Ctrl-C will not stop the run cleanly: {e}");
-        }
-    }
+    let stop = crate::runtime::stop_flag();
 
     tracing::info!(preset = %config.preset, controller, supports = config.face.supports, ticks = config.ticks(), dir = %dir.display(), "sim starting");
     let started = Instant::now();
     let mut trace = rundir::TraceWriter::create(&dir)?;
     let every = config.record.every;
+    let mut tick_us: Vec<f64> = Vec::with_capacity(config.ticks().min(10_000_000) as usize);
     while !engine.is_done() {
+        let tick_started = Instant::now();
         if stop.load(Ordering::Relaxed) {
             tracing::warn!(
                 tick = engine.tick(),
@@ -65,6 +59,7 @@ pub fn run(args: &SimArgs) -> Result<ExitCode> {
         if k % every == 0 {
             trace.write_rows(rows)?;
         }
+        tick_us.push(tick_started.elapsed().as_secs_f64() * 1e6);
     }
     let wall_s = started.elapsed().as_secs_f64();
     let trace_sha256 = trace.finish()?;

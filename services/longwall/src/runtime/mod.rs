@@ -29,14 +29,17 @@ pub fn raise_fd_limit() {
     }
 }
 
-/// A flag set by SIGINT or SIGTERM.
+/// The process's flag set by SIGINT or SIGTERM (the handler is installed once).
 pub fn stop_flag() -> Arc<AtomicBool> {
-    let stop = Arc::new(AtomicBool::new(false));
-    let handler = Arc::clone(&stop);
-    if let Err(e) = ctrlc::set_handler(move || handler.store(true, Ordering::SeqCst)) {
-        tracing::warn!("termination signals will not stop this process cleanly: {e}");
-    }
-    stop
+    static FLAG: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
+    Arc::clone(FLAG.get_or_init(|| {
+        let stop = Arc::new(AtomicBool::new(false));
+        let handler = Arc::clone(&stop);
+        if let Err(e) = ctrlc::set_handler(move || handler.store(true, Ordering::SeqCst)) {
+            tracing::warn!("termination signals will not stop this process cleanly: {e}");
+        }
+        stop
+    }))
 }
 
 /// Wire → domain and back, in one place.

@@ -120,7 +120,14 @@ pub fn run(args: &PlantArgs) -> Result<ExitCode> {
     let liveness = Duration::from_millis(args.liveness_ms);
     let every = config.record.every;
     let loop_started = Instant::now();
+    let mut tick_us: Vec<f64> = Vec::with_capacity(config.ticks().min(10_000_000) as usize);
+    let mut tick_started = loop_started;
     while !engine.is_done() && !stop.load(Ordering::Relaxed) {
+        let now = Instant::now();
+        if engine.tick() > 0 {
+            tick_us.push((now - tick_started).as_secs_f64() * 1e6);
+        }
+        tick_started = now;
         let k = engine.tick();
         let t = config.tick_time_s(k);
         let measured = engine.measure();
@@ -198,6 +205,8 @@ pub fn run(args: &PlantArgs) -> Result<ExitCode> {
     let trace_sha256 = trace.finish()?;
     let mut runtime = Runtime::measured(wall_s, engine.tick(), config.timing.dt_control_s, n);
     runtime.startup_s = Some(startup_s);
+    tick_us.push(tick_started.elapsed().as_secs_f64() * 1e6);
+    runtime.tick_us = scenario::summary::TickPercentiles::of(&mut tick_us);
     let summary = rundir::summary(
         &config,
         &engine,

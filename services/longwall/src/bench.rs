@@ -1,0 +1,244 @@
+//! `longwall bench lockstep`: ticks per second and tick-time percentiles of the lockstep loop
+//! with N support processes, next to the in-process engine on the same scenario (the lower
+//! bound), and the overhead per support-tick between them.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Parser, Subcommand};
+use scenario::summary::TickPercentiles;
+use serde::Serialize;
+
+use crate::cli::{Cli, Command};
+use crate::rundir;
+
+#[derive(Debug, Clone, Subcommand)]
+pub enum BenchCommand {
+    /// The lockstep loop with N support processes against the in-process engine.
+    Lockstep(LockstepArgs),
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct LockstepArgs {
+    /// Face sizes to measure, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "1,10,50,100,200")]
+    pub supports: Vec<usize>,
+    /// Control ticks per case (the `face` preset, cut to this many ticks).
+    #[arg(long, default_value_t = 3000)]
+    pub ticks: u64,
+    /// Output directory (default: a new directory under runs/).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+#[derive(Debug, Serialize)]
+struct Machine {
+    cores: usize,
+    load1: f64,
+}
+
+#[derive(Debug, Serialize)]
+struct Case {
+    transport: &'static str,
+    supports: usize,
+    samples: u64,
+    p50_us: f64,
+    p99_us: f64,
+    p999_us: f64,
+    max_us: f64,
+    ticks_per_s: f64,
+    support_tick_us: f64,
+}
+
+#[derive(Debug, Serialize)]
+struct Report {
+    bench: &'static str,
+    command: String,
+    machine: Machine,
+    results: Vec<Case>,
+}
+
+fn machine() -> Machine {
+    let load1 = std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().and_then(|x| x.parse().ok()))
+        .unwrap_or(f64::NAN);
+    Machine {
+        cores: std::thread::available_parallelism()
+            .map(usize::from)
+            .unwrap_or(1),
+        load1,
+    }
+}
+
+fn case(
+    transport: &'static str,
+    supports: usize,
+    ticks_per_s: f64,
+    support_tick_us: f64,
+    p: TickPercentiles,
+) -> Case {
+    Case {
+        transport,
+        supports,
+        samples: p.samples,
+        p50_us: p.p50_us,
+        p99_us: p.p99_us,
+        p999_us: p.p999_us,
+        max_us: p.max_us,
+        ticks_per_s,
+        support_tick_us,
+    }
+}
+
+fn scenario_args(n: usize, ticks: u64) -> Vec<String> {
+    [
+        "--preset",
+        "face",
+        "--supports",
+        &n.to_string(),
+        "--duration",
+        &format!("{}", ticks as f64 * 1e-3),
+        "--record-every",
+        "1000000",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect()
+}
+
+fn engine_case(n: usize, ticks: u64) -> Result<Case> {
+    let mut argv = vec!["longwall".to_owned(), "sim".to_owned()];
+    argv.extend(scenario_args(n, ticks));
+    let Cli {
+        command: Command::Sim(args),
+        ..
+    } = Cli::try_parse_from(&argv)?
+    else {
+        bail!("internal: not a sim command")
+    };
+    let config = crate::cli::resolve_config(&args.scenario)?;
+    let mut engine = engine::Engine::new(config, None)?;
+    let mut samples = Vec::with_capacity(ticks as usize);
+    let started = Instant::now();
+    while !engine.is_done() {
+        let t = Instant::now();
+        engine.step()?;
+        samples.push(t.elapsed().as_secs_f64() * 1e6);
+    }
+    let wall = started.elapsed().as_secs_f64();
+    let p = TickPercentiles::of(&mut samples).context("no ticks")?;
+    Ok(case(
+        "engine",
+        n,
+        engine.tick() as f64 / wall,
+        wall * 1e6 / (engine.tick() as f64 * n as f64),
+        p,
+    ))
+}
+
+fn lockstep_case(n: usize, ticks: u64, dir: &std::path::Path) -> Result<Case> {
+    let run_dir = dir.join(format!("lockstep-{n}"));
+    let face = format!("bench{}-{n}", std::process::id());
+    let mut argv: Vec<String> = vec![
+        "longwall".into(),
+        "run".into(),
+        "--quiet".into(),
+        "--face".into(),
+        face,
+        "--out".into(),
+        run_dir.display().to_string(),
+    ];
+    argv.extend(scenario_args(n, ticks));
+    let Cli {
+        command: Command::Run(args),
+        ..
+    } = Cli::try_parse_from(&argv)?
+    else {
+        bail!("internal: not a run command")
+    };
+    crate::runtime::supervisor::run(&args)?;
+    let text = std::fs::read_to_string(run_dir.join("summary.json"))?;
+    let s: scenario::Summary = serde_json::from_str(&text)?;
+    let p = s
+        .runtime
+        .tick_us
+        .context("the plant recorded no tick times")?;
+    Ok(case(
+        "iceoryx2",
+        n,
+        s.runtime.ticks_per_s,
+        s.runtime.support_tick_us,
+        p,
+    ))
+}
+
+pub fn run(command: &BenchCommand) -> Result<ExitCode> {
+    let BenchCommand::Lockstep(args) = command;
+    if args.supports.is_empty() || args.supports.contains(&0) {
+        bail!("--supports needs face sizes >= 1");
+    }
+    let dir = rundir::prepare(args.out.as_deref(), "bench-lockstep")?;
+    let mut results = Vec::new();
+    println!(
+        "{:>8} {:>10} {:>14} {:>12} {:>12} {:>12} {:>14}",
+        "supports", "transport", "ticks/s", "p50 us", "p99 us", "max us", "us/support-tick"
+    );
+    for &n in &args.supports {
+        for c in [
+            engine_case(n, args.ticks)?,
+            lockstep_case(n, args.ticks, &dir)?,
+        ] {
+            println!(
+                "{:>8} {:>10} {:>14.0} {:>12.1} {:>12.1} {:>12.1} {:>14.2}",
+                c.supports,
+                c.transport,
+                c.ticks_per_s,
+                c.p50_us,
+                c.p99_us,
+                c.max_us,
+                c.support_tick_us
+            );
+            results.push(c);
+        }
+        let (e, l) = (&results[results.len() - 2], &results[results.len() - 1]);
+        println!(
+            "{:>8} overhead of the processes: {:.2} us per support-tick",
+            n,
+            l.support_tick_us - e.support_tick_us
+        );
+    }
+    let report = Report {
+        bench: "lockstep",
+        command: std::env::args().collect::<Vec<_>>().join(" "),
+        machine: machine(),
+        results,
+    };
+    rundir::write_text(
+        &dir,
+        "bench.json",
+        &(serde_json::to_string_pretty(&report)? + "\n"),
+    )?;
+    let mut csv = String::from(
+        "transport,supports,samples,p50_us,p99_us,p999_us,max_us,ticks_per_s,support_tick_us\n",
+    );
+    for c in &report.results {
+        csv.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{}\n",
+            c.transport,
+            c.supports,
+            c.samples,
+            c.p50_us,
+            c.p99_us,
+            c.p999_us,
+            c.max_us,
+            c.ticks_per_s,
+            c.support_tick_us
+        ));
+    }
+    rundir::write_text(&dir, "bench.csv", &csv)?;
+    println!("bench directory: {}", dir.display());
+    Ok(ExitCode::SUCCESS)
+}
