@@ -414,3 +414,90 @@ fn lockstep_bench_writes_its_report() {
     }
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// CPU time (user + system) of a process so far, in clock ticks, from /proc.
+fn cpu_ticks(pid: u32) -> u64 {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).expect("/proc stat");
+    // Fields after the command name (which is in parentheses and may contain spaces).
+    let rest = &stat[stat.rfind(')').expect("comm") + 2..];
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    fields[11].parse::<u64>().expect("utime") + fields[12].parse::<u64>().expect("stime")
+}
+
+/// A support blocked waiting for its tick sleeps in the kernel: over two seconds of waiting it
+/// uses no measurable CPU (at most one scheduler tick, 10 ms, for its 100 ms stop checks).
+#[test]
+fn an_idle_support_uses_no_cpu() {
+    let face = face_name("idle");
+    let dir = scratch(&face);
+    let (status, err) = run_to_end(
+        &[
+            "sim",
+            "--preset",
+            "face",
+            "--supports",
+            "2",
+            "--duration",
+            "0.01",
+            "--quiet",
+            "--out",
+            dir.join("cfg").to_str().expect("utf8"),
+        ],
+        Duration::from_secs(60),
+    );
+    assert!(status.success(), "{err}");
+    let config = dir.join("cfg").join("config.toml");
+    // The plant waits for both supports; only support 0 comes, joins, and waits for tick 0.
+    let mut plant = Command::new(env!("CARGO_BIN_EXE_longwall-plant"))
+        .args([
+            "--config",
+            config.to_str().expect("utf8"),
+            "--face",
+            &face,
+            "--out",
+            dir.join("run").to_str().expect("utf8"),
+            "--startup-timeout-s",
+            "30",
+        ])
+        .stdin(Stdio::null())
+        .spawn()
+        .expect("spawn plant");
+    let mut support = Command::new(SUPPORT)
+        .args([
+            "--config",
+            config.to_str().expect("utf8"),
+            "--face",
+            &face,
+            "--id",
+            "0",
+        ])
+        .stdin(Stdio::null())
+        .spawn()
+        .expect("spawn support");
+    std::thread::sleep(Duration::from_millis(700)); // let it start up and block
+    let before = cpu_ticks(support.id());
+    std::thread::sleep(Duration::from_secs(2));
+    let used = cpu_ticks(support.id()) - before;
+    for child in [&mut support, &mut plant] {
+        let _ = Command::new("kill")
+            .args(["-TERM", &child.id().to_string()])
+            .status();
+        wait_with_watchdog(child, Duration::from_secs(30), "a stopped process");
+    }
+    assert!(
+        used <= 1,
+        "an idle support used {used} clock ticks of CPU in 2 s"
+    );
+    wire_cleanup(&face);
+    assert_clean(&face);
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// What `longwall run` does after its children exit, for tests that start processes by hand.
+fn wire_cleanup(face: &str) {
+    let status = Command::new(LONGWALL)
+        .args(["cleanup", face])
+        .status()
+        .expect("spawn cleanup");
+    assert!(status.success(), "longwall cleanup {face} failed");
+}

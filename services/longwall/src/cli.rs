@@ -28,6 +28,11 @@ pub enum Command {
     /// Benchmarks of the runtime.
     #[command(subcommand)]
     Bench(crate::bench::BenchCommand),
+    /// Remove what a stopped or crashed face left in /dev/shm and iceoryx2's directory.
+    Cleanup {
+        /// The face name (as given to `longwall run --face`).
+        face: String,
+    },
     /// Validate a config file and print its fingerprint.
     Check {
         /// The config file (TOML).
@@ -122,6 +127,24 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Run(args) => crate::runtime::supervisor::run(&args),
         Command::Bench(command) => crate::bench::run(&command),
+        Command::Cleanup { face } => {
+            let face = wire::FaceName::new(&face)?;
+            if let Ok(block) = wire::LockstepBlock::open(&face)
+                && wire::process::alive(block.plant_pid())
+            {
+                bail!(
+                    "face `{}` is running (plant pid {}); stop it first",
+                    face.as_str(),
+                    block.plant_pid()
+                );
+            }
+            let nodes = crate::runtime::supervisor::cleanup_face(&face, true);
+            println!(
+                "face {}: cleaned up ({nodes} dead iceoryx2 nodes)",
+                face.as_str()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Sim(args) => crate::sim::run(&args),
         Command::Check { config } => {
             let text = std::fs::read_to_string(&config)
