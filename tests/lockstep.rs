@@ -474,7 +474,11 @@ fn an_idle_support_uses_no_cpu() {
         .stdin(Stdio::null())
         .spawn()
         .expect("spawn support");
-    std::thread::sleep(Duration::from_millis(700)); // let it start up and block
+    let face_name_checked = wire::FaceName::new(&face).expect("face name");
+    wait_until(Duration::from_secs(30), "support 0 to join and block", || {
+        wire::LockstepBlock::open(&face_name_checked).is_ok_and(|b| b.holder(0) == support.id())
+    });
+    std::thread::sleep(Duration::from_millis(200)); // past the join, into the futex wait
     let before = cpu_ticks(support.id());
     std::thread::sleep(Duration::from_secs(2));
     let used = cpu_ticks(support.id()) - before;
