@@ -475,9 +475,11 @@ fn an_idle_support_uses_no_cpu() {
         .spawn()
         .expect("spawn support");
     let face_name_checked = wire::FaceName::new(&face).expect("face name");
-    wait_until(Duration::from_secs(30), "support 0 to join and block", || {
-        wire::LockstepBlock::open(&face_name_checked).is_ok_and(|b| b.holder(0) == support.id())
-    });
+    wait_until(
+        Duration::from_secs(30),
+        "support 0 to join and block",
+        || wire::LockstepBlock::open(&face_name_checked).is_ok_and(|b| b.holder(0) == support.id()),
+    );
     std::thread::sleep(Duration::from_millis(200)); // past the join, into the futex wait
     let before = cpu_ticks(support.id());
     std::thread::sleep(Duration::from_secs(2));
@@ -504,4 +506,126 @@ fn wire_cleanup(face: &str) {
         .status()
         .expect("spawn cleanup");
     assert!(status.success(), "longwall cleanup {face} failed");
+}
+
+/// The largest |u_k − u_{k−1}| of any support in a trace recorded every tick, and each
+/// support's command at every tick.
+fn commands_by_support(trace: &Path) -> Vec<Vec<f64>> {
+    let text = std::fs::read_to_string(trace).expect("trace.csv");
+    let mut by: Vec<Vec<f64>> = Vec::new();
+    for line in text.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let j: usize = f[1].parse().expect("support");
+        let u: f64 = f[13].parse().expect("u_v");
+        if by.len() <= j {
+            by.resize(j + 1, Vec::new());
+        }
+        by[j].push(u);
+    }
+    by
+}
+
+fn max_step(us: &[f64]) -> f64 {
+    us.windows(2)
+        .map(|w| (w[1] - w[0]).abs())
+        .fold(0.0, f64::max)
+}
+
+/// Kill one support mid-push: the run completes, the support is restarted and resumes from its
+/// checkpoint without a bump (against its last valid command, no larger than the largest
+/// tick-to-tick change of the fault-free run), the face ends as straight as without the fault
+/// (within 2 mm), and nothing is left behind.
+fn assert_survives_a_kill(test: &str, scenario: &[&str], kill: &str) {
+    let face = face_name(test);
+    let dir = scratch(&face);
+    let (clean_dir, fault_dir) = (dir.join("clean"), dir.join("fault"));
+    let mut clean = vec![
+        "run",
+        "--quiet",
+        "--record-every",
+        "1",
+        "--face",
+        &face,
+        "--out",
+        clean_dir.to_str().expect("utf8"),
+    ];
+    clean.extend_from_slice(scenario);
+    let (status, err) = run_to_end(&clean, Duration::from_secs(240));
+    assert!(status.success(), "fault-free run failed: {err}");
+    let mut fault = vec![
+        "run",
+        "--quiet",
+        "--record-every",
+        "1",
+        "--face",
+        &face,
+        "--kill",
+        kill,
+        "--out",
+        fault_dir.to_str().expect("utf8"),
+    ];
+    fault.extend_from_slice(scenario);
+    let (status, err) = run_to_end(&fault, Duration::from_secs(240));
+    assert!(status.success(), "run with a kill failed: {err}");
+    let (c, f) = (summary(&clean_dir), summary(&fault_dir));
+    assert_eq!(f["complete"], true);
+    assert!(
+        f["faults"]["restarts"].as_u64().is_some_and(|r| r >= 1),
+        "no restart: {}",
+        f["faults"]
+    );
+    let latencies = f["faults"]["restart_latency_ms"]
+        .as_array()
+        .expect("latencies");
+    assert!(
+        !latencies.is_empty(),
+        "the restarted support never came back: {}",
+        f["faults"]
+    );
+    let straight = |s: &serde_json::Value| {
+        s["face"]["straightness_final_mm"]
+            .as_f64()
+            .expect("straightness")
+    };
+    assert!(
+        (straight(&f) - straight(&c)).abs() <= 2.0,
+        "straightness {} mm with the fault, {} mm without",
+        straight(&f),
+        straight(&c)
+    );
+    let largest_clean_step = commands_by_support(&clean_dir.join("trace.csv"))
+        .iter()
+        .map(|u| max_step(u))
+        .fold(0.0, f64::max);
+    for r in f["faults"]["resumed"].as_array().expect("resumed") {
+        let jump = r["command_jump_v"].as_f64().expect("jump");
+        assert!(
+            jump <= largest_clean_step,
+            "resumed with a jump of {jump} V; the fault-free run never moved more than {largest_clean_step} V in a tick"
+        );
+    }
+    assert!(
+        fault_dir
+            .join("checkpoints")
+            .read_dir()
+            .expect("checkpoints")
+            .count()
+            > 0
+    );
+    assert_clean(&face);
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn paper_rig_survives_a_killed_support() {
+    assert_survives_a_kill("kill-rig", &["--preset", "paper-rig"], "1@3");
+}
+
+#[test]
+fn face_of_50_survives_a_killed_support() {
+    assert_survives_a_kill(
+        "kill-face",
+        &["--preset", "face", "--supports", "50", "--duration", "5"],
+        "3@3.5",
+    );
 }

@@ -67,6 +67,10 @@ pub struct ControlOutput {
 /// A support's controller.
 pub trait Controller: std::fmt::Debug + Send {
     fn step(&mut self, input: &ControlInput) -> ControlOutput;
+    /// Take over after a restart from restored state: re-anchor on the current measurement and
+    /// blend from `last_command_v` (the last valid command before the restart) to the
+    /// controller's own command over `blend_ticks` ticks, so the valve sees no bump.
+    fn resume(&mut self, measured_position_m: f64, last_command_v: f64, blend_ticks: u32);
     /// The lumped input gain the controller assumes (g1 of Eq. 4), m/s³/V; Φ is defined against
     /// it. `None` for controllers without a model.
     fn nominal_input_gain(&self) -> Option<f64>;
@@ -106,5 +110,40 @@ impl Controller for AnyController {
             Self::Pi(c) => c.nominal_input_gain(),
             Self::Nnoc(c) => c.nominal_input_gain(),
         }
+    }
+
+    fn resume(&mut self, measured_position_m: f64, last_command_v: f64, blend_ticks: u32) {
+        match self {
+            Self::Pi(c) => c.resume(measured_position_m, last_command_v, blend_ticks),
+            Self::Nnoc(c) => c.resume(measured_position_m, last_command_v, blend_ticks),
+        }
+    }
+}
+
+/// A linear blend from a previous command to the controller's own, for bumpless takeover.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ResumeBlend {
+    from_v: f64,
+    done: u32,
+    total: u32,
+}
+
+impl ResumeBlend {
+    pub fn new(from_v: f64, total: u32) -> Option<Self> {
+        (total > 0 && from_v.is_finite()).then_some(Self {
+            from_v,
+            done: 0,
+            total,
+        })
+    }
+
+    /// The blended command; `None` once the blend is over.
+    pub fn apply(&mut self, own_v: f64) -> Option<f64> {
+        if self.done >= self.total {
+            return None;
+        }
+        self.done += 1;
+        let w = f64::from(self.done) / f64::from(self.total);
+        Some(self.from_v + (own_v - self.from_v) * w)
     }
 }

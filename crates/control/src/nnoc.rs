@@ -115,6 +115,8 @@ pub struct Nnoc {
     last_command_v: f64,
     /// The blended cooperation switch s ∈ [0, 1].
     cooperation_weight: f64,
+    /// Set after a restart: the bumpless takeover in progress.
+    resume_blend: Option<crate::ResumeBlend>,
 }
 
 impl Nnoc {
@@ -137,6 +139,7 @@ impl Nnoc {
             dt_s,
             last_command_v: 0.0,
             cooperation_weight: 0.0,
+            resume_blend: None,
         }
     }
 
@@ -159,6 +162,15 @@ impl Nnoc {
 }
 
 impl Controller for Nnoc {
+    fn resume(&mut self, measured_position_m: f64, last_command_v: f64, blend_ticks: u32) {
+        // The restored derivatives are from the checkpoint's tick; the position is now, and the
+        // acquisition phase restarts so the observer locks on again within a few ticks.
+        let z = self.hosmo.state();
+        self.hosmo.anchor(measured_position_m, [z[1], z[2], z[3]]);
+        self.last_command_v = last_command_v;
+        self.resume_blend = crate::ResumeBlend::new(last_command_v, blend_ticks);
+    }
+
     fn step(&mut self, input: &ControlInput) -> ControlOutput {
         let t = input.t_s;
         let y = input.measured_position_m;
@@ -216,6 +228,12 @@ impl Controller for Nnoc {
             }
         } else {
             command_v = 0.0; // idle: valve centred
+        }
+        if let Some(blend) = &mut self.resume_blend {
+            match blend.apply(command_v) {
+                Some(u) => command_v = u,
+                None => self.resume_blend = None,
+            }
         }
         self.hosmo.update(y, g1 * command_v, self.dt_s);
         self.last_command_v = command_v;

@@ -34,6 +34,7 @@ pub struct Pi {
     trajectory: Trajectory,
     dt_s: f64,
     integral_m_s: f64,
+    resume_blend: Option<crate::ResumeBlend>,
 }
 
 impl Pi {
@@ -43,11 +44,16 @@ impl Pi {
             trajectory,
             dt_s,
             integral_m_s: 0.0,
+            resume_blend: None,
         }
     }
 }
 
 impl Controller for Pi {
+    fn resume(&mut self, _measured_position_m: f64, last_command_v: f64, blend_ticks: u32) {
+        self.resume_blend = crate::ResumeBlend::new(last_command_v, blend_ticks);
+    }
+
     fn step(&mut self, input: &ControlInput) -> ControlOutput {
         let t = input.t_s;
         let y = input.measured_position_m;
@@ -72,9 +78,15 @@ impl Controller for Pi {
         } = self.tuning;
         let candidate = self.integral_m_s + e * self.dt_s;
         let raw = kp * e + ki * candidate;
-        let (command_v, saturated) = limit_command(raw, limit);
+        let (mut command_v, saturated) = limit_command(raw, limit);
         if !(saturated && raw.signum() == e.signum()) {
             self.integral_m_s = candidate;
+        }
+        if let Some(blend) = &mut self.resume_blend {
+            match blend.apply(command_v) {
+                Some(u) => command_v = u,
+                None => self.resume_blend = None,
+            }
         }
         ControlOutput {
             command_v,

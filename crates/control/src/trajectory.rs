@@ -23,9 +23,9 @@ impl Reference {
     }
 }
 
-/// A desired trajectory.
+/// A desired trajectory. (Externally tagged in serde: it is part of the controller state that
+/// checkpoints encode with bincode, which cannot read internally tagged enums.)
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum Trajectory {
     /// Section 4.1: y_d = A sin(ωt)(1 − exp(−c t²)); always active.
     Sine {

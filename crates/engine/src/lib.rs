@@ -7,6 +7,8 @@
 //! Because step 2 reads only tick k−1 neighbour data, the stepping order cannot change a bit of
 //! the result; [`Engine::set_order`] exists to prove it.
 
+pub mod checkpoint;
+
 use control::{
     AnyController, ControlInput, ControlOutput, Controller, NeighbourEstimate, Nnoc, Pi,
 };

@@ -26,6 +26,43 @@ pub struct Config {
     pub controller: ControllerConfig,
     pub cooperation: Cooperation,
     pub record: Record,
+    /// Distributed runs only: liveness, checkpoints and restarts.
+    #[serde(default)]
+    pub runtime: RuntimeConfig,
+}
+
+/// How `longwall run` keeps a face alive. None of it changes a fault-free trace.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RuntimeConfig {
+    /// A live support silent this long is declared lost (safe command until it is back), ms.
+    pub liveness_ms: u64,
+    /// A support saves its controller state every this many ticks; 0 = never.
+    pub checkpoint_every_ticks: u64,
+    /// The first restart of a support is immediate; each further one waits this long, doubled
+    /// per death, ms.
+    pub restart_backoff_ms: u64,
+    /// Cap of the doubling backoff, ms.
+    pub restart_backoff_max_ms: u64,
+    /// Restarts allowed per support, and for the whole run.
+    pub restarts_per_support: u32,
+    pub restarts_per_run: u32,
+    /// A resumed controller blends from its last valid command to its own over this many ticks.
+    pub resume_blend_ticks: u32,
+}
+
+impl Default for RuntimeConfig {
+    fn default() -> Self {
+        Self {
+            liveness_ms: 1000,
+            checkpoint_every_ticks: 50,
+            restart_backoff_ms: 100,
+            restart_backoff_max_ms: 5000,
+            restarts_per_support: 5,
+            restarts_per_run: 50,
+            resume_blend_ticks: 20,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -580,6 +617,19 @@ impl Config {
             return Err(invalid("cooperation", "beta and gamma must be in [0, 10]"));
         }
 
+        let r = &c.runtime;
+        if r.liveness_ms == 0 || r.liveness_ms > 600_000 {
+            return Err(invalid(
+                "runtime.liveness_ms",
+                format!("must be in 1..=600000, got {}", r.liveness_ms),
+            ));
+        }
+        if r.restart_backoff_max_ms < r.restart_backoff_ms {
+            return Err(invalid(
+                "runtime.restart_backoff_max_ms",
+                "must be >= restart_backoff_ms",
+            ));
+        }
         if c.record.every == 0 {
             return Err(invalid(
                 "record.every",

@@ -82,6 +82,7 @@ fn base(preset: &str, supports: usize, schedule: Schedule) -> Config {
         },
         cooperation: DEFAULT_COOPERATION,
         record: Record { every: 1 },
+        runtime: crate::config::RuntimeConfig::default(),
     }
 }
 

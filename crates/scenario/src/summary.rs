@@ -37,6 +37,22 @@ pub struct Faults {
     pub stale_neighbour_ticks: u64,
     pub rejected_commands: u64,
     pub restart_latency_ms: Vec<f64>,
+    /// Supports that came back after missing ticks, as the plant saw them.
+    #[serde(default)]
+    pub resumed: Vec<Resumed>,
+}
+
+/// A support's first valid command after a gap.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Resumed {
+    pub support: usize,
+    pub tick: u64,
+    /// Wall clock (Unix time) when the plant received it, s.
+    pub unix_s: f64,
+    /// Ticks it was missing.
+    pub missed_ticks: u64,
+    /// |u| change against its last valid command before the gap, V.
+    pub command_jump_v: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]

@@ -59,6 +59,7 @@ fn wire_ops(c: &mut Criterion) {
                 tick: 0,
                 t_s: 0.0,
                 position_m: 0.0,
+                last_command_v: 0.0,
                 flags: 0,
                 reserved: 0,
             });

@@ -4,7 +4,7 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the protocol as a whole; every message carries it.
-pub const PROTOCOL_VERSION: u32 = 1;
+pub const PROTOCOL_VERSION: u32 = 2;
 
 /// Measurement flags.
 pub const MEASUREMENT_SAFE: u32 = 1;
@@ -12,7 +12,7 @@ pub const MEASUREMENT_STOP: u32 = 2;
 
 /// Plant → support j, one entry per support in the tick's measurement slice.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("longwall::Measurement.v1")]
+#[type_name("longwall::Measurement.v2")]
 #[repr(C)]
 pub struct Measurement {
     pub protocol: u32,
@@ -22,6 +22,9 @@ pub struct Measurement {
     pub t_s: f64,
     /// The sensor's reading, m.
     pub position_m: f64,
+    /// The last valid command the plant applied for this support, V: a restarted support
+    /// resumes from it without a bump.
+    pub last_command_v: f64,
     /// [`MEASUREMENT_SAFE`]: hold the valve centred; [`MEASUREMENT_STOP`]: the run is over.
     pub flags: u32,
     pub reserved: u32,
@@ -93,7 +96,7 @@ pub struct Estimate {
 }
 
 const _: () = {
-    assert!(core::mem::size_of::<Measurement>() == 48);
+    assert!(core::mem::size_of::<Measurement>() == 56);
     assert!(core::mem::align_of::<Measurement>() == 8);
     assert!(core::mem::size_of::<Command>() == 88);
     assert!(core::mem::align_of::<Command>() == 8);

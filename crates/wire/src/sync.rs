@@ -341,6 +341,11 @@ impl LockstepBlock {
         self.slot(id).pid.load(Ordering::Acquire)
     }
 
+    /// The last generation support `id` completed (by any process that held it).
+    pub fn completed_generation(&self, id: usize) -> u32 {
+        self.slot(id).done_generation.load(Ordering::Acquire)
+    }
+
     /// Supports that have joined.
     pub fn joined(&self) -> usize {
         (0..self.supports).filter(|&j| self.holder(j) != 0).count()

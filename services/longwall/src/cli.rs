@@ -121,6 +121,12 @@ pub struct RunArgs {
     /// Face name, the namespace of the run's iceoryx2 services (default: run<pid>).
     #[arg(long)]
     pub face: Option<String>,
+    /// Fault injection: SIGKILL support ID at simulated time SECONDS (repeatable).
+    #[arg(long, value_name = "ID@SECONDS")]
+    pub kill: Vec<String>,
+    /// Fault injection: random SIGKILLs at this rate per simulated second (seeded by --seed).
+    #[arg(long, value_name = "KILLS_PER_SIM_SECOND")]
+    pub chaos: Option<f64>,
 }
 
 pub fn dispatch(cli: Cli) -> Result<ExitCode> {

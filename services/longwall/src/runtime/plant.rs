@@ -35,9 +35,10 @@ pub struct PlantArgs {
     /// Run directory for trace.csv and summary.json.
     #[arg(long)]
     pub out: PathBuf,
-    /// A live support silent for this long (wall time) is declared lost, ms.
-    #[arg(long, default_value_t = 1000)]
-    pub liveness_ms: u64,
+    /// A live support silent for this long (wall time) is declared lost, ms (default: the
+    /// config's runtime.liveness_ms).
+    #[arg(long)]
+    pub liveness_ms: Option<u64>,
     /// How long to wait for every support to join, s.
     #[arg(long, default_value_t = 120)]
     pub startup_timeout_s: u64,
@@ -48,6 +49,7 @@ fn take_command(
     sub: &CommandSubscriber,
     tick: u64,
     fingerprint: u64,
+    limit_v: f64,
     rejected: &mut u64,
 ) -> Result<Option<wire::Command>> {
     let mut found = None;
@@ -59,9 +61,11 @@ fn take_command(
         if c.tick != tick {
             continue;
         }
+        // Non-finite, out of range, foreign: the safe command instead, counted.
         if c.protocol != PROTOCOL_VERSION
             || c.fingerprint != fingerprint
             || !c.command_v.is_finite()
+            || c.command_v.abs() > limit_v
         {
             *rejected += 1;
             continue;
@@ -117,8 +121,15 @@ pub fn run(args: &PlantArgs) -> Result<ExitCode> {
     let mut live = vec![true; n];
     let mut waiting: Vec<usize> = (0..n).collect();
     let mut faults = Faults::default();
-    let liveness = Duration::from_millis(args.liveness_ms);
+    let mut last_valid_v = vec![0.0; n];
+    let mut missing_since: Vec<Option<u64>> = vec![None; n];
+    let liveness = Duration::from_millis(args.liveness_ms.unwrap_or(config.runtime.liveness_ms));
     let every = config.record.every;
+    let limit_v = config
+        .controller
+        .nnoc
+        .command_limit_v
+        .max(config.controller.pi.command_limit_v);
     let loop_started = Instant::now();
     let mut tick_us: Vec<f64> = Vec::with_capacity(config.ticks().min(10_000_000) as usize);
     let mut tick_started = loop_started;
@@ -141,6 +152,7 @@ pub fn run(args: &PlantArgs) -> Result<ExitCode> {
             tick: k,
             t_s: t,
             position_m: measured[j],
+            last_command_v: last_valid_v[j],
             flags: 0,
             reserved: 0,
         });
@@ -162,22 +174,47 @@ pub fn run(args: &PlantArgs) -> Result<ExitCode> {
                 tracing::warn!(
                     support = j,
                     tick = k,
-                    "support silent for {} ms: lost, safe command until it publishes again",
-                    args.liveness_ms
+                    "support lost (silent or exited): safe command until it publishes again"
                 );
                 live[j] = false;
             }
         }
         for (j, out) in outputs.iter_mut().enumerate() {
-            match take_command(&commands[j], k, fingerprint, &mut faults.rejected_commands)? {
+            match take_command(
+                &commands[j],
+                k,
+                fingerprint,
+                limit_v,
+                &mut faults.rejected_commands,
+            )? {
                 Some(c) => {
                     *out = convert::output_of(&c);
-                    if !live[j] {
-                        tracing::info!(support = j, tick = k, "support back");
-                        live[j] = true;
+                    if let Some(since) = missing_since[j].take() {
+                        let unix_s = std::time::SystemTime::now()
+                            .duration_since(std::time::UNIX_EPOCH)
+                            .map(|d| d.as_secs_f64())
+                            .unwrap_or(0.0);
+                        let jump = (c.command_v - last_valid_v[j]).abs();
+                        tracing::info!(
+                            support = j,
+                            tick = k,
+                            missed = k - since,
+                            jump_v = jump,
+                            "support back"
+                        );
+                        faults.resumed.push(scenario::summary::Resumed {
+                            support: j,
+                            tick: k,
+                            unix_s,
+                            missed_ticks: k - since,
+                            command_jump_v: jump,
+                        });
                     }
+                    live[j] = true;
+                    last_valid_v[j] = c.command_v;
                 }
                 None => {
+                    missing_since[j].get_or_insert(k);
                     faults.missed_commands += 1;
                     faults.safe_ticks += 1;
                     *out = ControlOutput {

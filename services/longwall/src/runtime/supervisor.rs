@@ -67,6 +67,127 @@ fn stop_all(children: &mut [(String, Child)]) -> usize {
     killed
 }
 
+/// Deaths and restarts of the supports (DESIGN.md: restart with backoff, budgets).
+#[derive(Debug)]
+struct Supervision {
+    budget: scenario::config::RuntimeConfig,
+    deaths: Vec<u32>,
+    restarts: u64,
+    /// Wall clock (Unix s) of every death: (support, time).
+    death_times: Vec<(usize, f64)>,
+    pending_restart: Vec<Option<Instant>>,
+    exited: Vec<bool>,
+    stopping: bool,
+}
+
+fn unix_now() -> f64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs_f64())
+        .unwrap_or(0.0)
+}
+
+impl Supervision {
+    fn new(n: usize, budget: scenario::config::RuntimeConfig) -> Self {
+        Self {
+            budget,
+            deaths: vec![0; n],
+            restarts: 0,
+            death_times: Vec::new(),
+            pending_restart: vec![None; n],
+            exited: vec![false; n],
+            stopping: false,
+        }
+    }
+
+    /// Support j died (or was killed by fault injection): schedule its restart if the budgets
+    /// allow. The first restart is immediate; each further one backs off, doubling.
+    fn died(&mut self, j: usize, injected: bool) {
+        if self.pending_restart[j].is_some() {
+            return;
+        }
+        self.deaths[j] += 1;
+        self.death_times.push((j, unix_now()));
+        let within = self.deaths[j] <= self.budget.restarts_per_support
+            && self.restarts < u64::from(self.budget.restarts_per_run);
+        if !within {
+            tracing::error!(
+                support = j,
+                deaths = self.deaths[j],
+                "restart budget exhausted: support stays down (safe command)"
+            );
+            self.exited[j] = true;
+            return;
+        }
+        let backoff_ms = match self.deaths[j] {
+            1 => 0,
+            d => (self.budget.restart_backoff_ms << (d - 2).min(20))
+                .min(self.budget.restart_backoff_max_ms),
+        };
+        tracing::debug!(support = j, injected, backoff_ms, "restart scheduled");
+        self.pending_restart[j] = Some(Instant::now() + Duration::from_millis(backoff_ms));
+    }
+
+    /// Per death, the wall time to the support's first valid command afterwards, ms.
+    fn latencies_ms(&self, resumed: &[scenario::summary::Resumed]) -> Vec<f64> {
+        self.death_times
+            .iter()
+            .filter_map(|&(j, died)| {
+                resumed
+                    .iter()
+                    .find(|r| r.support == j && r.unix_s >= died)
+                    .map(|r| (r.unix_s - died) * 1e3)
+            })
+            .collect()
+    }
+}
+
+/// Kill times from `--kill ID@SECONDS` and `--chaos RATE`, as (sim time, support), latest first.
+fn fault_schedule(args: &RunArgs, config: &scenario::ValidConfig) -> Result<Vec<(f64, usize)>> {
+    let n = config.face.supports;
+    let mut kills = Vec::new();
+    for spec in &args.kill {
+        let (id, at) = spec
+            .split_once('@')
+            .with_context(|| format!("--kill {spec}: expected ID@SECONDS, e.g. 3@2.5"))?;
+        let id: usize = id
+            .trim()
+            .parse()
+            .with_context(|| format!("--kill {spec}: `{id}` is not a support id"))?;
+        let at: f64 = at
+            .trim()
+            .parse()
+            .with_context(|| format!("--kill {spec}: `{at}` is not a time in seconds"))?;
+        if id >= n {
+            bail!(
+                "--kill {spec}: support {id} is outside the face (0..{})",
+                n - 1
+            );
+        }
+        if !(at.is_finite() && at >= 0.0) {
+            bail!("--kill {spec}: the time must be a finite number of seconds >= 0");
+        }
+        kills.push((at, id));
+    }
+    if let Some(rate) = args.chaos {
+        if !(rate.is_finite() && rate > 0.0) {
+            bail!("--chaos {rate}: expected kills per simulated second > 0");
+        }
+        // A Poisson process of kills, seeded from the run's seed so a chaos run can be repeated.
+        let mut rng = hydraulics::Rng::for_stream(config.seed, 0xC4A0_5000);
+        let mut t = 0.0;
+        loop {
+            t += -rng.uniform_open().ln() / rate;
+            if t >= config.timing.duration_s {
+                break;
+            }
+            kills.push((t, (rng.next_u64() % n as u64) as usize));
+        }
+    }
+    kills.sort_by(|a, b| b.0.total_cmp(&a.0));
+    Ok(kills)
+}
+
 /// Remove every trace of the face's dead processes; with `finished`, also the files iceoryx2
 /// keeps for the face's prefix (every process of the face has exited).
 pub fn cleanup_face(face: &FaceName, finished: bool) -> usize {
@@ -122,26 +243,31 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
         .stdout(Stdio::null())
         .spawn()
         .with_context(|| format!("cannot start {}", plant_bin.display()))?;
+    let checkpoints = dir.join("checkpoints");
+    std::fs::create_dir_all(&checkpoints)
+        .with_context(|| format!("cannot create {}", checkpoints.display()))?;
+    let spawn_support = |j: usize| -> Result<Child> {
+        Command::new(&support_bin)
+            .args([
+                "--config".as_ref(),
+                config_path.as_os_str(),
+                "--face".as_ref(),
+                face.as_str().as_ref(),
+                "--id".as_ref(),
+                j.to_string().as_ref(),
+                "--checkpoint-dir".as_ref(),
+                checkpoints.as_os_str(),
+            ])
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .spawn()
+            .with_context(|| format!("cannot start support {j} ({})", support_bin.display()))
+    };
     let mut supports: Vec<(String, Child)> = Vec::with_capacity(n);
-    let spawn_result = (|| -> Result<()> {
-        for j in 0..n {
-            let child = Command::new(&support_bin)
-                .args([
-                    "--config".as_ref(),
-                    config_path.as_os_str(),
-                    "--face".as_ref(),
-                    face.as_str().as_ref(),
-                    "--id".as_ref(),
-                    j.to_string().as_ref(),
-                ])
-                .stdin(Stdio::null())
-                .stdout(Stdio::null())
-                .spawn()
-                .with_context(|| format!("cannot start support {j} ({})", support_bin.display()))?;
-            supports.push((format!("support {j}"), child));
-        }
-        Ok(())
-    })();
+    let spawn_result = (0..n).try_for_each(|j| {
+        supports.push((format!("support {j}"), spawn_support(j)?));
+        Ok::<(), anyhow::Error>(())
+    });
     if let Err(e) = spawn_result {
         let mut all = std::mem::take(&mut supports);
         all.push(("plant".into(), plant));
@@ -155,31 +281,76 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
         "all processes started"
     );
 
-    // Wait for the plant; it ends the run. Supports that die early are reported.
-    let mut reported = vec![false; n];
+    let mut kills = fault_schedule(args, &config)?;
+    let mut faults = Supervision::new(n, config.runtime);
+    let mut block: Option<wire::LockstepBlock> = None;
+    let dt = config.timing.dt_control_s;
+    // Wait for the plant; it ends the run. Dead supports are restarted within their budgets.
     let plant_status = loop {
         if stop.load(Ordering::Relaxed) {
             tracing::warn!("interrupted: stopping the face");
             signal(&plant, wire::process::SIGTERM);
             stop.store(false, Ordering::Relaxed);
+            faults.stopping = true;
         }
         if let Some(status) = plant.try_wait().context("waiting for the plant")? {
             break status;
         }
-        for (j, (name, c)) in supports.iter_mut().enumerate() {
-            if !reported[j]
-                && let Ok(Some(status)) = c.try_wait()
+        if block.is_none() {
+            block = wire::LockstepBlock::open(&face).ok();
+        }
+        let sim_s = block
+            .as_ref()
+            .map_or(0.0, |b| f64::from(b.generation().saturating_sub(1)) * dt);
+        while let Some(&(at, j)) = kills.last()
+            && at <= sim_s
+        {
+            kills.pop();
+            if matches!(supports[j].1.try_wait(), Ok(None)) {
+                tracing::info!(support = j, sim_s, "fault injection: SIGKILL");
+                faults.died(j, true);
+                let _ = supports[j].1.kill();
+                let _ = supports[j].1.wait(); // reap it: its file locks go with it
+            }
+        }
+        for (j, (name, child)) in supports.iter_mut().enumerate() {
+            if faults.pending_restart[j].is_none()
+                && !faults.exited[j]
+                && let Ok(Some(status)) = child.try_wait()
             {
-                reported[j] = true;
                 if status.success() {
-                    tracing::debug!("{name} exited: {status}");
-                } else {
-                    tracing::warn!("{name} exited early: {status}");
+                    // A clean exit: it saw the plant's stop (or a stop signal).
+                    faults.exited[j] = true;
+                    continue;
+                }
+                tracing::warn!("{name} died: {status}");
+                faults.died(j, false);
+            }
+            if let Some(at) = faults.pending_restart[j]
+                && Instant::now() >= at
+                && !faults.stopping
+            {
+                faults.pending_restart[j] = None;
+                // The dead process's iceoryx2 ports still hold its support's one publisher slot.
+                wire::services::cleanup_dead_nodes(&face);
+                match spawn_support(j) {
+                    Ok(c) => {
+                        *child = c;
+                        faults.restarts += 1;
+                        tracing::info!(
+                            support = j,
+                            restarts = faults.restarts,
+                            "support restarted"
+                        );
+                    }
+                    Err(e) => tracing::error!("{e:#}"),
                 }
             }
         }
-        std::thread::sleep(Duration::from_millis(10));
+        let busy = !kills.is_empty() || faults.pending_restart.iter().any(Option::is_some);
+        std::thread::sleep(Duration::from_millis(if busy { 1 } else { 5 }));
     };
+    drop(block);
     let plant_done = Instant::now();
     let killed = stop_all(&mut supports);
     let shutdown_s = plant_done.elapsed().as_secs_f64();
@@ -196,6 +367,8 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
     let mut summary: scenario::Summary = serde_json::from_str(&text)
         .with_context(|| format!("{} is not a summary", summary_path.display()))?;
     summary.runtime.shutdown_s = Some(shutdown_s);
+    summary.faults.restarts = faults.restarts;
+    summary.faults.restart_latency_ms = faults.latencies_ms(&summary.faults.resumed);
     summary.command = std::env::args().collect::<Vec<_>>().join(" ");
     rundir::write_summary(&dir, &summary)?;
     if !args.quiet {

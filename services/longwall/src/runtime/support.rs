@@ -2,7 +2,7 @@
 //! its measurement and its previous neighbour's estimate of tick k−1, steps its controller, and
 //! publishes its estimate and then its command.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
@@ -33,6 +33,79 @@ pub struct SupportArgs {
     /// How long to wait for the plant to come up, s.
     #[arg(long, default_value_t = 60)]
     pub startup_timeout_s: u64,
+    /// Where to keep this support's checkpoint (`support-<id>.ckpt`); none without it.
+    #[arg(long)]
+    pub checkpoint_dir: Option<PathBuf>,
+}
+
+/// A checkpoint to resume from, or None; a bad one is refused with a warning, never fatal.
+fn load_checkpoint(
+    path: &Path,
+    fingerprint: u64,
+    id: usize,
+) -> Option<engine::checkpoint::Checkpoint> {
+    let bytes = match std::fs::read(path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return None,
+        Err(e) => {
+            tracing::warn!(
+                support = id,
+                "checkpoint {} unreadable ({e}); starting fresh",
+                path.display()
+            );
+            return None;
+        }
+    };
+    match engine::checkpoint::decode(&bytes, fingerprint) {
+        Ok(c) => {
+            tracing::info!(
+                support = id,
+                tick = c.tick,
+                "resuming from checkpoint {}",
+                path.display()
+            );
+            Some(c)
+        }
+        Err(e) => {
+            tracing::warn!(
+                support = id,
+                "checkpoint {} refused: {e}; starting fresh",
+                path.display()
+            );
+            None
+        }
+    }
+}
+
+/// Write a checkpoint atomically: to a temporary file, fsync, rename over the old one.
+fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write;
+    let tmp = path.with_extension("ckpt.tmp");
+    let mut f = std::fs::File::create(&tmp)?;
+    f.write_all(bytes)?;
+    f.sync_all()?;
+    std::fs::rename(&tmp, path)
+}
+
+/// Checkpoints are written by a thread of their own, so fsync never delays a tick; if it falls
+/// behind, the newest checkpoint waits and older ones are skipped.
+fn checkpoint_writer(path: PathBuf, id: usize) -> std::sync::mpsc::SyncSender<Vec<u8>> {
+    let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<u8>>(1);
+    std::thread::spawn(move || {
+        let mut warned = false;
+        for bytes in rx {
+            if let Err(e) = write_atomically(&path, &bytes)
+                && !std::mem::replace(&mut warned, true)
+            {
+                tracing::warn!(
+                    support = id,
+                    "cannot write checkpoint {}: {e}",
+                    path.display()
+                );
+            }
+        }
+    });
+    tx
 }
 
 pub fn run(args: &SupportArgs) -> Result<ExitCode> {
@@ -85,12 +158,27 @@ pub fn run(args: &SupportArgs) -> Result<ExitCode> {
     block
         .join(id)
         .with_context(|| format!("support {id} cannot join face `{}`", face.as_str()))?;
-    let mut controller = engine::build_controller(&config, id)
-        .context("open-loop runs have no support controllers")?;
+    let fingerprint = config.fingerprint();
+    let checkpoint_path = args
+        .checkpoint_dir
+        .as_ref()
+        .map(|d| d.join(format!("support-{id}.ckpt")));
+    let restored = checkpoint_path
+        .as_deref()
+        .and_then(|p| load_checkpoint(p, fingerprint, id));
+    let mut controller = match restored {
+        Some(c) => c.controller,
+        None => engine::build_controller(&config, id)
+            .context("open-loop runs have no support controllers")?,
+    };
+    let checkpoints = checkpoint_path
+        .filter(|_| config.runtime.checkpoint_every_ticks > 0)
+        .map(|p| checkpoint_writer(p, id));
     tracing::info!(support = id, face = face.as_str(), "support joined");
 
-    let fingerprint = config.fingerprint();
-    let mut last_generation = block.generation();
+    // Start from what this id last completed: a restarted process takes up the generation its
+    // predecessor died in instead of waiting for the next.
+    let mut last_generation = block.completed_generation(id);
     let mut last_tick: Option<u64> = None;
     // The neighbour's recent estimates; it may already have published tick k when we read.
     let mut recent: [Option<Estimate>; wire::services::SUBSCRIBER_BUFFER] =
@@ -158,6 +246,14 @@ pub fn run(args: &SupportArgs) -> Result<ExitCode> {
             })
             .map(convert::neighbour_of);
         let t = config.tick_time_s(k);
+        if last_tick.is_none() && k > 0 {
+            // Joining a running face: re-anchor and take over from the plant's last valid command.
+            controller.resume(
+                m.position_m,
+                m.last_command_v,
+                config.runtime.resume_blend_ticks,
+            );
+        }
         let out = controller.step(&ControlInput {
             t_s: t,
             measured_position_m: m.position_m,
@@ -171,6 +267,16 @@ pub fn run(args: &SupportArgs) -> Result<ExitCode> {
             .map_err(|e| anyhow::anyhow!("publishing the command: {e:?}"))?;
         last_tick = Some(k);
         block.complete(id, generation);
+        if let Some(tx) = &checkpoints
+            && k % config.runtime.checkpoint_every_ticks == 0
+        {
+            match engine::checkpoint::encode(&controller, k, fingerprint) {
+                Ok(bytes) => {
+                    let _ = tx.try_send(bytes);
+                }
+                Err(e) => tracing::warn!(support = id, "checkpoint not encoded: {e}"),
+            }
+        }
     };
     block.leave(id);
     result.map(|()| ExitCode::SUCCESS)

@@ -1,0 +1,176 @@
+//! Controller checkpoints: what a support saves so that a restarted process resumes where the
+//! dead one left off (observer, NN weights, integrators, tick, config fingerprint).
+//!
+//! Layout: magic `LWCK`, format version (u32 LE), config fingerprint (u64 LE), tick (u64 LE),
+//! payload length (u64 LE), the first 8 bytes of the payload's SHA-256, then the payload: the
+//! controller serialised with bincode 2 (serde, standard config). Anything that does not match
+//! exactly — short, garbage, another format, another config — is refused with a reason.
+
+use control::AnyController;
+use sha2::{Digest, Sha256};
+
+const MAGIC: &[u8; 4] = b"LWCK";
+/// Bump on any change of the layout or of a serialised controller type.
+pub const FORMAT_VERSION: u32 = 1;
+const HEADER_LEN: usize = 4 + 4 + 8 + 8 + 8 + 8;
+
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum CheckpointError {
+    #[error("checkpoint is truncated ({len} bytes; the header alone is {HEADER_LEN})")]
+    Truncated { len: usize },
+    #[error("not a longwall checkpoint (bad magic)")]
+    BadMagic,
+    #[error("checkpoint format {found}, this build reads {FORMAT_VERSION}")]
+    Version { found: u32 },
+    #[error(
+        "checkpoint belongs to another config (fingerprint {found:016x}, this run is {expected:016x})"
+    )]
+    Foreign { found: u64, expected: u64 },
+    #[error("checkpoint payload is {found} bytes, its header says {expected}")]
+    Length { found: usize, expected: usize },
+    #[error("checkpoint payload is corrupt (checksum mismatch)")]
+    Checksum,
+    #[error("checkpoint payload does not decode: {0}")]
+    Decode(String),
+    #[error("controller state cannot be encoded: {0}")]
+    Encode(String),
+}
+
+/// A decoded checkpoint.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Checkpoint {
+    /// The last tick the saved controller stepped.
+    pub tick: u64,
+    pub controller: AnyController,
+}
+
+fn checksum(payload: &[u8]) -> [u8; 8] {
+    let digest = Sha256::digest(payload);
+    let mut first = [0u8; 8];
+    first.copy_from_slice(&digest[..8]);
+    first
+}
+
+pub fn encode(
+    controller: &AnyController,
+    tick: u64,
+    fingerprint: u64,
+) -> Result<Vec<u8>, CheckpointError> {
+    let payload = bincode::serde::encode_to_vec(controller, bincode::config::standard())
+        .map_err(|e| CheckpointError::Encode(e.to_string()))?;
+    let mut out = Vec::with_capacity(HEADER_LEN + payload.len());
+    out.extend_from_slice(MAGIC);
+    out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    out.extend_from_slice(&fingerprint.to_le_bytes());
+    out.extend_from_slice(&tick.to_le_bytes());
+    out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    out.extend_from_slice(&checksum(&payload));
+    out.extend_from_slice(&payload);
+    Ok(out)
+}
+
+fn u64_at(bytes: &[u8], at: usize) -> u64 {
+    let mut b = [0u8; 8];
+    b.copy_from_slice(&bytes[at..at + 8]);
+    u64::from_le_bytes(b)
+}
+
+pub fn decode(bytes: &[u8], fingerprint: u64) -> Result<Checkpoint, CheckpointError> {
+    if bytes.len() < HEADER_LEN {
+        return Err(CheckpointError::Truncated { len: bytes.len() });
+    }
+    if &bytes[..4] != MAGIC {
+        return Err(CheckpointError::BadMagic);
+    }
+    let mut v = [0u8; 4];
+    v.copy_from_slice(&bytes[4..8]);
+    let version = u32::from_le_bytes(v);
+    if version != FORMAT_VERSION {
+        return Err(CheckpointError::Version { found: version });
+    }
+    let found = u64_at(bytes, 8);
+    if found != fingerprint {
+        return Err(CheckpointError::Foreign {
+            found,
+            expected: fingerprint,
+        });
+    }
+    let tick = u64_at(bytes, 16);
+    let expected = u64_at(bytes, 24) as usize;
+    let payload = &bytes[HEADER_LEN..];
+    if payload.len() != expected {
+        return Err(CheckpointError::Length {
+            found: payload.len(),
+            expected,
+        });
+    }
+    if bytes[32..40] != checksum(payload) {
+        return Err(CheckpointError::Checksum);
+    }
+    let (controller, used) =
+        bincode::serde::decode_from_slice(payload, bincode::config::standard())
+            .map_err(|e| CheckpointError::Decode(e.to_string()))?;
+    if used != payload.len() {
+        return Err(CheckpointError::Decode(format!(
+            "{} trailing bytes",
+            payload.len() - used
+        )));
+    }
+    Ok(Checkpoint { tick, controller })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use control::{ControlInput, Controller};
+
+    fn stepped_controller() -> AnyController {
+        let config = scenario::presets::paper_rig().validate().expect("valid");
+        let mut c = crate::build_controller(&config, 1).expect("nnoc");
+        for k in 0..500 {
+            c.step(&ControlInput {
+                t_s: f64::from(k) * 1e-3 + 1.5,
+                measured_position_m: 1e-3 * f64::from(k).sin(),
+                neighbour: None,
+            });
+        }
+        c
+    }
+
+    #[test]
+    fn round_trip_restores_the_exact_state() {
+        let c = stepped_controller();
+        let bytes = encode(&c, 1234, 0xFEED).expect("encode");
+        let back = decode(&bytes, 0xFEED).expect("decode");
+        assert_eq!(back.tick, 1234);
+        assert_eq!(back.controller, c);
+    }
+
+    #[test]
+    fn truncated_garbage_and_foreign_checkpoints_are_refused() {
+        let c = stepped_controller();
+        let bytes = encode(&c, 7, 42).expect("encode");
+        for cut in [0, 3, HEADER_LEN - 1, HEADER_LEN, bytes.len() - 1] {
+            assert!(decode(&bytes[..cut], 42).is_err(), "cut at {cut} accepted");
+        }
+        let garbage: Vec<u8> = (0..bytes.len()).map(|i| (i * 131 % 251) as u8).collect();
+        assert_eq!(decode(&garbage, 42), Err(CheckpointError::BadMagic));
+        let mut flipped = bytes.clone();
+        let last = flipped.len() - 5;
+        flipped[last] ^= 0x40;
+        assert_eq!(decode(&flipped, 42), Err(CheckpointError::Checksum));
+        assert!(matches!(
+            decode(&bytes, 43),
+            Err(CheckpointError::Foreign {
+                found: 42,
+                expected: 43
+            })
+        ));
+        let mut future = bytes.clone();
+        future[4] = 99;
+        assert!(matches!(
+            decode(&future, 42),
+            Err(CheckpointError::Version { found: 99 })
+        ));
+    }
+}
