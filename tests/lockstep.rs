@@ -629,3 +629,78 @@ fn face_of_50_survives_a_killed_support() {
         "3@3.5",
     );
 }
+
+/// Killing the plant ends the run with a clear error and a non-zero exit within a bounded
+/// time, with no orphan support process and no file left behind.
+#[test]
+fn a_killed_plant_ends_the_run_cleanly() {
+    let face = face_name("plantkill");
+    let dir = scratch(&face);
+    let run_dir = dir.join("run");
+    let mut run = Command::new(LONGWALL)
+        .args([
+            "run",
+            "--quiet",
+            "--preset",
+            "face",
+            "--supports",
+            "4",
+            "--duration",
+            "600",
+            "--face",
+            &face,
+            "--out",
+            run_dir.to_str().expect("utf8"),
+        ])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn run");
+    let block = PathBuf::from(format!("/dev/shm/longwall-{face}.lockstep"));
+    wait_until(Duration::from_secs(60), "the face to start", || {
+        block.exists() && run_dir.join("trace.csv").exists()
+    });
+    let pgrep = Command::new("pgrep")
+        .args(["-f", &format!("longwall-plant.*--face {face} ")])
+        .output()
+        .expect("pgrep");
+    let pid = String::from_utf8_lossy(&pgrep.stdout)
+        .lines()
+        .next()
+        .map(str::to_owned)
+        .expect("the plant is running");
+    assert!(
+        Command::new("kill")
+            .args(["-KILL", &pid])
+            .status()
+            .expect("kill")
+            .success()
+    );
+    let status = wait_with_watchdog(
+        &mut run,
+        Duration::from_secs(30),
+        "the run whose plant was killed",
+    );
+    assert!(!status.success(), "a run without its plant must fail");
+    let mut stderr = String::new();
+    if let Some(mut e) = run.stderr.take() {
+        use std::io::Read;
+        let _ = e.read_to_string(&mut stderr);
+    }
+    assert!(
+        stderr.contains("plant"),
+        "the error must say what happened: {stderr}"
+    );
+    let orphans = Command::new("pgrep")
+        .args(["-f", &format!("--face {face} ")])
+        .output()
+        .expect("pgrep");
+    assert!(
+        String::from_utf8_lossy(&orphans.stdout).trim().is_empty(),
+        "orphan processes: {}",
+        String::from_utf8_lossy(&orphans.stdout)
+    );
+    assert_clean(&face);
+    let _ = std::fs::remove_dir_all(dir);
+}

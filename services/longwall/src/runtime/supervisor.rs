@@ -332,7 +332,19 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
             {
                 faults.pending_restart[j] = None;
                 // The dead process's iceoryx2 ports still hold its support's one publisher slot.
-                wire::services::cleanup_dead_nodes(&face);
+                // Removing them takes tens of ms, so it runs while the new process starts up
+                // (which waits for the slot to free).
+                let cleaner_face = face.clone();
+                std::thread::spawn(move || {
+                    let started = Instant::now();
+                    let cleaned = wire::services::cleanup_dead_nodes(&cleaner_face);
+                    tracing::debug!(
+                        support = j,
+                        cleaned,
+                        cleanup_ms = started.elapsed().as_secs_f64() * 1e3,
+                        "dead nodes removed"
+                    );
+                });
                 match spawn_support(j) {
                     Ok(c) => {
                         *child = c;

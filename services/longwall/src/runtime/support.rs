@@ -38,6 +38,28 @@ pub struct SupportArgs {
     pub checkpoint_dir: Option<PathBuf>,
 }
 
+/// Create one of this support's own publishers. While the previous holder of this id is dead
+/// but its iceoryx2 ports are not yet removed (the supervisor is on it), the slot reads as taken:
+/// wait for it (bounded). A live holder is a genuine duplicate and refused at once.
+fn own_publisher<P>(
+    block: &LockstepBlock,
+    id: usize,
+    mut create: impl FnMut() -> Result<P, wire::WireError>,
+) -> Result<P> {
+    let deadline = Instant::now() + Duration::from_secs(5);
+    loop {
+        match create() {
+            Ok(p) => return Ok(p),
+            Err(wire::WireError::DuplicateSupport { .. })
+                if !wire::process::alive(block.holder(id)) && Instant::now() < deadline =>
+            {
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            Err(e) => return Err(e.into()),
+        }
+    }
+}
+
 /// A checkpoint to resume from, or None; a bad one is refused with a warning, never fatal.
 fn load_checkpoint(
     path: &Path,
@@ -109,6 +131,7 @@ fn checkpoint_writer(path: PathBuf, id: usize) -> std::sync::mpsc::SyncSender<Ve
 }
 
 pub fn run(args: &SupportArgs) -> Result<ExitCode> {
+    let process_started = Instant::now();
     let config = load_config(&args.config)?;
     let id = args.id;
     let n = config.face.supports;
@@ -148,8 +171,8 @@ pub fn run(args: &SupportArgs) -> Result<ExitCode> {
     }
     let node = FaceServices::node(&face, &format!("support-{id}"))?;
     let services = FaceServices::new(&node, face.clone(), config.face.max_supports);
-    let commands = services.command_publisher(id)?;
-    let estimates = services.estimate_publisher(id)?;
+    let commands = own_publisher(&block, id, || services.command_publisher(id))?;
+    let estimates = own_publisher(&block, id, || services.estimate_publisher(id))?;
     let measurements = services.measurement_subscriber()?;
     let neighbour = id
         .checked_sub(1)
@@ -174,7 +197,12 @@ pub fn run(args: &SupportArgs) -> Result<ExitCode> {
     let checkpoints = checkpoint_path
         .filter(|_| config.runtime.checkpoint_every_ticks > 0)
         .map(|p| checkpoint_writer(p, id));
-    tracing::info!(support = id, face = face.as_str(), "support joined");
+    tracing::info!(
+        support = id,
+        face = face.as_str(),
+        startup_ms = process_started.elapsed().as_secs_f64() * 1e3,
+        "support joined"
+    );
 
     // Start from what this id last completed: a restarted process takes up the generation its
     // predecessor died in instead of waiting for the next.
@@ -190,8 +218,16 @@ pub fn run(args: &SupportArgs) -> Result<ExitCode> {
         let Some(generation) = block.wait_generation(last_generation, Duration::from_millis(100))
         else {
             if !wire::sync::process_alive(block.plant_pid()) {
+                // Safe state: valve centred, said on both services for whoever listens.
+                let tick = last_tick.map_or(0, |k| k + 1);
+                let t = config.tick_time_s(tick);
+                let safe = control::ControlOutput::default();
+                let _ = estimates.send_copy(convert::estimate_msg(id, fingerprint, tick, t, &safe));
+                let mut command = convert::command_msg(id, fingerprint, tick, t, &safe);
+                command.status = wire::CommandStatus::Stopping as u32;
+                let _ = commands.send_copy(command);
                 break Err(anyhow::anyhow!(
-                    "support {id}: the plant (pid {}) is gone",
+                    "support {id}: the plant (pid {}) is gone; valve centred, exiting",
                     block.plant_pid()
                 ));
             }
