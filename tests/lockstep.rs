@@ -704,3 +704,77 @@ fn a_killed_plant_ends_the_run_cleanly() {
     assert_clean(&face);
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// A stuck sensor on one support of a 30-support face: that support goes to the safe state
+/// with status degraded, the run completes, and the fault is in summary.json; a lossy link is
+/// counted as stale neighbour ticks of the follower. The distributed run equals the engine's.
+#[test]
+fn a_stuck_sensor_and_a_lossy_link_are_survived_and_reported() {
+    let face = face_name("stuck");
+    let dir = scratch(&face);
+    let scenario = [
+        "--preset",
+        "face",
+        "--supports",
+        "30",
+        "--duration",
+        "8",
+        "--fault",
+        "stuck:5@3.5",
+        "--fault",
+        "lossy:10@0.25",
+    ];
+    let run_dir = dir.join("run");
+    let mut args = vec![
+        "run",
+        "--quiet",
+        "--face",
+        &face,
+        "--out",
+        run_dir.to_str().expect("utf8"),
+    ];
+    args.extend_from_slice(&scenario);
+    let (status, err) = run_to_end(&args, Duration::from_secs(240));
+    assert!(status.success(), "run failed: {err}");
+    assert!(
+        err.contains("degraded"),
+        "the support must say it went to the safe state: {err}"
+    );
+    let s = summary(&run_dir);
+    assert_eq!(s["complete"], true);
+    let degraded = s["faults"]["degraded"].as_array().expect("degraded");
+    assert_eq!(degraded.len(), 1, "{degraded:?}");
+    assert_eq!(degraded[0]["support"], 5);
+    assert_eq!(degraded[0]["reason"], "sensor-stuck");
+    assert!(s["faults"]["safe_ticks"].as_u64().is_some_and(|t| t > 1000));
+    let stale = s["faults"]["stale_neighbour_ticks_per_support"]
+        .as_array()
+        .expect("per support");
+    let follower = stale[11].as_u64().expect("count");
+    assert!(
+        (1500..=2500).contains(&follower),
+        "25 % of 8000 ticks lost, got {follower}"
+    );
+    assert_eq!(
+        stale
+            .iter()
+            .enumerate()
+            .filter(|(j, n)| *j != 11 && n.as_u64() != Some(0))
+            .count(),
+        0,
+        "only support 11 loses estimates"
+    );
+
+    let sim_dir = dir.join("sim");
+    let mut sim = vec!["sim", "--quiet", "--out", sim_dir.to_str().expect("utf8")];
+    sim.extend_from_slice(&scenario);
+    let (status, err) = run_to_end(&sim, Duration::from_secs(120));
+    assert!(status.success(), "{err}");
+    assert_eq!(
+        summary(&sim_dir)["trace_sha256"],
+        s["trace_sha256"],
+        "faults of the face are part of the scenario: run equals sim"
+    );
+    assert_clean(&face);
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -14,6 +14,7 @@ pub mod nnoc;
 pub mod pi;
 pub mod sign;
 pub mod trajectory;
+pub mod watch;
 
 use serde::{Deserialize, Serialize};
 
@@ -22,6 +23,7 @@ pub use nndo::{Nndo, NndoTuning};
 pub use nnoc::{Nnoc, NnocTuning};
 pub use pi::{Pi, PiTuning};
 pub use trajectory::{Reference, Trajectory};
+pub use watch::{Degradation, SensorWatch, SensorWatchParams};
 
 /// What a support publishes about itself each tick (the Estimate message's payload).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -62,6 +64,21 @@ pub struct ControlOutput {
     pub active: bool,
     /// True when the unlimited command exceeded the valve limit.
     pub saturated: bool,
+    /// Set when the support is in the safe state because of a sensor fault (valve centred).
+    pub degraded: bool,
+}
+
+impl ControlOutput {
+    /// The safe state of a support whose sensor failed: valve centred, last estimate kept.
+    pub fn degraded(estimate: Estimate) -> Self {
+        Self {
+            command_v: 0.0,
+            estimate,
+            active: false,
+            saturated: false,
+            degraded: true,
+        }
+    }
 }
 
 /// A support's controller.

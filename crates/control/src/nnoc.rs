@@ -242,6 +242,7 @@ impl Controller for Nnoc {
             estimate: Estimate { z, phi_hat },
             active,
             saturated: saturated && active,
+            degraded: false,
         }
     }
 

@@ -68,6 +68,7 @@ impl Controller for Pi {
                 estimate,
                 active,
                 saturated: false,
+                degraded: false,
             };
         }
         let e = self.trajectory.sample(t).position_m - y;
@@ -93,6 +94,7 @@ impl Controller for Pi {
             estimate,
             active,
             saturated,
+            degraded: false,
         }
     }
 

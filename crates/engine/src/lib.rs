@@ -8,12 +8,11 @@
 //! the result; [`Engine::set_order`] exists to prove it.
 
 pub mod checkpoint;
+pub mod support;
 
-use control::{
-    AnyController, ControlInput, ControlOutput, Controller, NeighbourEstimate, Nnoc, Pi,
-};
+use control::{AnyController, ControlOutput, NeighbourEstimate, Nnoc, Pi};
 use hydraulics::{Face, Rng};
-use scenario::config::ControllerKind;
+use scenario::config::{ControllerKind, FaultSpec};
 use scenario::{InputTable, Metrics, TraceRow, ValidConfig};
 
 #[derive(Debug, thiserror::Error)]
@@ -33,7 +32,7 @@ pub enum EngineError {
 /// Where the commands come from.
 #[derive(Debug)]
 enum Drivers {
-    Controllers(Vec<AnyController>),
+    Controllers(Vec<support::SupportLogic>),
     OpenLoop(InputTable),
     /// The controllers run elsewhere (support processes); outputs come through [`Engine::advance`].
     Remote,
@@ -76,6 +75,9 @@ pub struct Engine {
     /// The tick integrated but not yet recorded, with the state it started from and the
     /// measurements it used.
     pending: Option<u64>,
+    sensor_faults: Vec<Option<FaultSpec>>,
+    stuck_at: Vec<Option<f64>>,
+    faults: scenario::summary::Faults,
     snapshot: Vec<hydraulics::CylinderState>,
     measured: Vec<f64>,
     trajectories: Vec<control::Trajectory>,
@@ -107,7 +109,10 @@ impl Engine {
             (kind, Some(_)) => return Err(EngineError::UnexpectedInput(kind)),
             (_, None) => Drivers::Controllers(
                 (0..n)
-                    .filter_map(|j| build_controller(&config, j))
+                    .filter_map(|j| {
+                        build_controller(&config, j)
+                            .map(|c| support::SupportLogic::new(&config, j, c))
+                    })
                     .collect(),
             ),
         };
@@ -132,6 +137,12 @@ impl Engine {
             rows: vec![TraceRow::default(); n],
             saturated: vec![false; n],
             pending: None,
+            sensor_faults: (0..n).map(|j| config.sensor_fault(j)).collect(),
+            stuck_at: vec![None; n],
+            faults: scenario::summary::Faults {
+                stale_neighbour_ticks_per_support: vec![0; n],
+                ..Default::default()
+            },
             snapshot: Vec::with_capacity(n),
             measured: vec![0.0; n],
             trajectories: (0..n).map(|j| config.trajectory(j)).collect(),
@@ -195,11 +206,10 @@ impl Engine {
                                 estimate: out.estimate,
                                 active: out.active,
                             });
-                    self.outputs[j] = controllers[j].step(&ControlInput {
-                        t_s: t,
-                        measured_position_m: self.measurements[j],
-                        neighbour,
-                    });
+                    let (out, report) =
+                        controllers[j].step(self.tick, t, self.measurements[j], neighbour);
+                    self.outputs[j] = out;
+                    note_into(&mut self.faults, self.tick, j, report);
                 }
                 for (p, o) in self.published.iter_mut().zip(&self.outputs) {
                     *p = Some((t, *o));
@@ -224,15 +234,39 @@ impl Engine {
     /// plant calls this, sends the measurements out, and hands the commands to [`Self::advance`].
     pub fn measure(&mut self) -> &[f64] {
         let sensor = self.config.sensor;
-        for ((m, s), rng) in self
+        let t = self.config.tick_time_s(self.tick);
+        for (j, ((m, s), rng)) in self
             .measurements
             .iter_mut()
             .zip(self.face.states())
             .zip(&mut self.sensor_rngs)
+            .enumerate()
         {
             *m = sensor.measure(s.position_m, rng);
+            // Injected sensor faults (the noise stream is drawn all the same).
+            match self.sensor_faults[j] {
+                Some(FaultSpec::StuckSensor { at_s, .. }) if t >= at_s => {
+                    *m = *self.stuck_at[j].get_or_insert(*m)
+                }
+                Some(FaultSpec::SensorDropout { at_s, for_s, .. })
+                    if t >= at_s && t < at_s + for_s =>
+                {
+                    *m = f64::NAN
+                }
+                _ => {}
+            }
         }
         &self.measurements
+    }
+
+    /// Record what a support's step reported (engine or remote).
+    pub fn note(&mut self, support: usize, report: support::StepReport) {
+        note_into(&mut self.faults, self.tick, support, report);
+    }
+
+    /// Fault counters of the face itself (sensor faults, stale neighbours, degraded ticks).
+    pub fn faults(&self) -> &scenario::summary::Faults {
+        &self.faults
     }
 
     /// Steps 2–3 of a tick for remote controllers: record `outputs` (one per support, computed
@@ -271,6 +305,7 @@ impl Engine {
         {
             *c = out.command_v;
             *s = out.saturated;
+            self.faults.safe_ticks += u64::from(out.degraded);
         }
         self.snapshot.clear();
         self.snapshot.extend_from_slice(self.face.states());
@@ -322,11 +357,32 @@ impl Engine {
         self.config.controller.kind
     }
 
-    /// The controllers, when the run is closed-loop.
-    pub fn controllers(&self) -> Option<&[AnyController]> {
+    /// The supports' logic, when the run is closed-loop in-process.
+    pub fn supports(&self) -> Option<&[support::SupportLogic]> {
         match &self.drivers {
             Drivers::Controllers(c) => Some(c),
             Drivers::OpenLoop(_) | Drivers::Remote => None,
         }
+    }
+}
+
+fn note_into(
+    faults: &mut scenario::summary::Faults,
+    tick: u64,
+    support: usize,
+    report: support::StepReport,
+) {
+    if report.neighbour_stale {
+        faults.stale_neighbour_ticks += 1;
+        if let Some(n) = faults.stale_neighbour_ticks_per_support.get_mut(support) {
+            *n += 1;
+        }
+    }
+    if let Some(d) = report.newly_degraded {
+        faults.degraded.push(scenario::summary::Degraded {
+            support,
+            tick,
+            reason: d.as_str().to_owned(),
+        });
     }
 }

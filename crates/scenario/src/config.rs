@@ -29,6 +29,75 @@ pub struct Config {
     /// Distributed runs only: liveness, checkpoints and restarts.
     #[serde(default)]
     pub runtime: RuntimeConfig,
+    /// Injected faults of the face itself (sensors, links); process kills are `run` options.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub faults: Vec<FaultSpec>,
+}
+
+/// A fault of the face, part of the scenario (so config.toml reproduces it).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum FaultSpec {
+    /// From `at_s` on, support's sensor repeats its last reading.
+    StuckSensor { support: usize, at_s: f64 },
+    /// From `at_s` for `for_s`, support's sensor gives no reading.
+    SensorDropout {
+        support: usize,
+        at_s: f64,
+        for_s: f64,
+    },
+    /// A `fraction` of support's estimates never reach its neighbour (support + 1).
+    LossyLink { support: usize, fraction: f64 },
+}
+
+impl FaultSpec {
+    /// Parse the `--fault` syntax: `stuck:ID@T`, `dropout:ID@T+D`, `lossy:ID@FRACTION`.
+    pub fn parse(spec: &str) -> Result<Self, ConfigError> {
+        let bad = |why: &str| {
+            invalid(
+                "faults",
+                format!(
+                    "--fault {spec}: {why} (use stuck:ID@T, dropout:ID@T+D or lossy:ID@FRACTION)"
+                ),
+            )
+        };
+        let (kind, rest) = spec.split_once(':').ok_or_else(|| bad("missing kind"))?;
+        let (id, arg) = rest.split_once('@').ok_or_else(|| bad("missing @"))?;
+        let support: usize = id
+            .trim()
+            .parse()
+            .map_err(|_| bad("the support id is not a number"))?;
+        let num = |x: &str| x.trim().parse::<f64>().map_err(|_| bad("not a number"));
+        match kind {
+            "stuck" => Ok(Self::StuckSensor {
+                support,
+                at_s: num(arg)?,
+            }),
+            "dropout" => {
+                let (at, dur) = arg
+                    .split_once('+')
+                    .ok_or_else(|| bad("dropout needs T+D"))?;
+                Ok(Self::SensorDropout {
+                    support,
+                    at_s: num(at)?,
+                    for_s: num(dur)?,
+                })
+            }
+            "lossy" => Ok(Self::LossyLink {
+                support,
+                fraction: num(arg)?,
+            }),
+            _ => Err(bad("unknown kind")),
+        }
+    }
+
+    pub fn support(&self) -> usize {
+        match *self {
+            Self::StuckSensor { support, .. }
+            | Self::SensorDropout { support, .. }
+            | Self::LossyLink { support, .. } => support,
+        }
+    }
 }
 
 /// How `longwall run` keeps a face alive. None of it changes a fault-free trace.
@@ -183,6 +252,9 @@ pub struct ControllerConfig {
     pub tuning: TuningName,
     pub nnoc: NnocTuning,
     pub pi: PiTuning,
+    /// When a support declares its sensor stuck or missing.
+    #[serde(default)]
+    pub sensor_watch: control::SensorWatchParams,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -322,6 +394,33 @@ impl ValidConfig {
             .collect()
     }
 
+    /// The sensor fault of support j, if any (the first listed).
+    pub fn sensor_fault(&self, support: usize) -> Option<FaultSpec> {
+        self.faults
+            .iter()
+            .copied()
+            .find(|f| f.support() == support && !matches!(f, FaultSpec::LossyLink { .. }))
+    }
+
+    /// Fraction of support j's previous neighbour's estimates that never reach j.
+    pub fn link_loss(&self, support: usize) -> f64 {
+        self.faults
+            .iter()
+            .filter_map(|f| match *f {
+                FaultSpec::LossyLink {
+                    support: from,
+                    fraction,
+                } if from + 1 == support => Some(fraction),
+                _ => None,
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// The random stream deciding which estimates the lossy link into support j drops.
+    pub fn link_rng(&self, support: usize) -> hydraulics::Rng {
+        hydraulics::Rng::for_stream(self.seed, STREAM_LINKS + support as u64)
+    }
+
     /// The sensor noise stream of support j.
     pub fn sensor_rng(&self, support: usize) -> hydraulics::Rng {
         hydraulics::Rng::for_stream(self.seed, STREAM_SENSOR + support as u64)
@@ -335,6 +434,7 @@ impl ValidConfig {
 
 const STREAM_SENSOR: u64 = 0x5E45_0000_0000;
 const STREAM_LOADS: u64 = 0x10AD_0000_0000;
+const STREAM_LINKS: u64 = 0x1111_0000_0000;
 
 /// Hard upper bound on `face.max_supports`, whatever a config says.
 pub const SUPPORTS_CEILING: usize = 4096;
@@ -629,6 +729,44 @@ impl Config {
                 "runtime.restart_backoff_max_ms",
                 "must be >= restart_backoff_ms",
             ));
+        }
+        for (i, f) in c.faults.iter().enumerate() {
+            let field = format!("faults[{i}]");
+            if f.support() >= c.face.supports {
+                return Err(invalid(
+                    &field,
+                    format!(
+                        "support {} is outside the face (0..{})",
+                        f.support(),
+                        c.face.supports - 1
+                    ),
+                ));
+            }
+            match *f {
+                FaultSpec::StuckSensor { at_s, .. } => {
+                    non_negative(&format!("{field}.at_s"), at_s)?
+                }
+                FaultSpec::SensorDropout { at_s, for_s, .. } => {
+                    non_negative(&format!("{field}.at_s"), at_s)?;
+                    positive(&format!("{field}.for_s"), for_s)?;
+                }
+                FaultSpec::LossyLink { support, fraction } => {
+                    if !(0.0..=1.0).contains(&fraction) {
+                        return Err(invalid(
+                            &format!("{field}.fraction"),
+                            format!("must be in [0, 1], got {fraction}"),
+                        ));
+                    }
+                    if support + 1 >= c.face.supports {
+                        return Err(invalid(
+                            &field,
+                            format!(
+                                "support {support} has no neighbour after it to lose estimates to"
+                            ),
+                        ));
+                    }
+                }
+            }
         }
         if c.record.every == 0 {
             return Err(invalid(

@@ -79,10 +79,12 @@ fn base(preset: &str, supports: usize, schedule: Schedule) -> Config {
             tuning: TuningName::Robust,
             nnoc: NnocTuning::robust(),
             pi: PiTuning::default(),
+            sensor_watch: control::SensorWatchParams::default(),
         },
         cooperation: DEFAULT_COOPERATION,
         record: Record { every: 1 },
         runtime: crate::config::RuntimeConfig::default(),
+        faults: Vec::new(),
     }
 }
 

@@ -40,6 +40,19 @@ pub struct Faults {
     /// Supports that came back after missing ticks, as the plant saw them.
     #[serde(default)]
     pub resumed: Vec<Resumed>,
+    /// Ticks each support ran without its neighbour's estimate of the tick before.
+    #[serde(default)]
+    pub stale_neighbour_ticks_per_support: Vec<u64>,
+    /// Supports that went to the safe state on a sensor fault.
+    #[serde(default)]
+    pub degraded: Vec<Degraded>,
+}
+
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Degraded {
+    pub support: usize,
+    pub tick: u64,
+    pub reason: String,
 }
 
 /// A support's first valid command after a gap.

@@ -2,7 +2,8 @@
 //! one place that opens services (with limits sized for a face), and the lockstep block, a small
 //! shared-memory segment of futex words that wakes every support at once.
 //!
-//! Protocol contract (version [`PROTOCOL_VERSION`]; v2 added `Measurement::last_command_v`):
+//! Protocol contract (version [`PROTOCOL_VERSION`]; v2 added `Measurement::last_command_v`, v3
+//! `Command::neighbour_stale`):
 //! - every message is a fixed-size `#[repr(C)]` value with a versioned type name, and carries the
 //!   protocol version, the config fingerprint, the support id, the tick and the tick's time;
 //! - data travels on iceoryx2 publish-subscribe only: `measurements` (plant → all, one slice per

@@ -4,7 +4,7 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the protocol as a whole; every message carries it.
-pub const PROTOCOL_VERSION: u32 = 2;
+pub const PROTOCOL_VERSION: u32 = 3;
 
 /// Measurement flags.
 pub const MEASUREMENT_SAFE: u32 = 1;
@@ -55,7 +55,7 @@ impl CommandStatus {
 /// Support j → plant: the valve command for one tick, with the estimate it was computed from
 /// (the plant records both in the trace).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("longwall::Command.v1")]
+#[type_name("longwall::Command.v2")]
 #[repr(C)]
 pub struct Command {
     pub protocol: u32,
@@ -72,6 +72,10 @@ pub struct Command {
     /// ẑ1..ẑ4 the command was computed from.
     pub z: [f64; 4],
     pub phi_hat: f64,
+    /// 1 when the previous neighbour's estimate of tick k−1 was missing (stale) this tick.
+    pub neighbour_stale: u32,
+    /// With status degraded: 1 sensor missing, 2 sensor stuck; else 0.
+    pub degradation: u32,
 }
 
 /// Support j → support j+1 and monitors: the state estimate of one tick.
@@ -98,7 +102,7 @@ pub struct Estimate {
 const _: () = {
     assert!(core::mem::size_of::<Measurement>() == 56);
     assert!(core::mem::align_of::<Measurement>() == 8);
-    assert!(core::mem::size_of::<Command>() == 88);
+    assert!(core::mem::size_of::<Command>() == 96);
     assert!(core::mem::align_of::<Command>() == 8);
     assert!(core::mem::size_of::<Estimate>() == 88);
     assert!(core::mem::align_of::<Estimate>() == 8);

@@ -94,6 +94,11 @@ pub struct ScenarioArgs {
     /// Record every K-th tick in trace.csv.
     #[arg(long)]
     pub record_every: Option<u64>,
+    /// Inject a fault of the face (repeatable): stuck:ID@T (sensor frozen from T s),
+    /// dropout:ID@T+D (no reading for D s from T s), lossy:ID@FRACTION (that share of
+    /// support ID's estimates never reaches ID+1).
+    #[arg(long, value_name = "SPEC")]
+    pub fault: Vec<String>,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -239,6 +244,11 @@ pub fn resolve_config(args: &ScenarioArgs) -> Result<ValidConfig> {
     }
     if let Some(k) = args.record_every {
         config.record.every = k;
+    }
+    for spec in &args.fault {
+        config
+            .faults
+            .push(scenario::config::FaultSpec::parse(spec)?);
     }
     if args.input.is_some() && config.controller.kind != ControllerKind::OpenLoop {
         bail!("--input is an open-loop command table; add --controller open-loop");

@@ -98,9 +98,20 @@ pub fn summary(
     complete: bool,
     trace_sha256: String,
     runtime: scenario::summary::Runtime,
-    faults: scenario::summary::Faults,
+    process_faults: scenario::summary::Faults,
 ) -> scenario::Summary {
     let metrics = engine.metrics();
+    // The face's own faults (sensors, stale neighbours, degraded ticks) come from the engine;
+    // the processes' (missed, rejected, resumed commands) from the plant loop.
+    let mut faults = engine.faults().clone();
+    faults.missed_commands += process_faults.missed_commands;
+    faults.safe_ticks += process_faults.safe_ticks;
+    faults.rejected_commands += process_faults.rejected_commands;
+    faults.restarts += process_faults.restarts;
+    faults
+        .restart_latency_ms
+        .extend(process_faults.restart_latency_ms);
+    faults.resumed.extend(process_faults.resumed);
     scenario::Summary {
         preset: config.preset.clone(),
         controller: crate::sim::controller_label(config),

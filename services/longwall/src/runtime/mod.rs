@@ -74,6 +74,7 @@ pub mod convert {
         tick: u64,
         t_s: f64,
         out: &ControlOutput,
+        neighbour_stale: bool,
     ) -> Command {
         Command {
             protocol: PROTOCOL_VERSION,
@@ -82,7 +83,9 @@ pub mod convert {
             tick,
             t_s,
             command_v: out.command_v,
-            status: if out.saturated {
+            status: if out.degraded {
+                CommandStatus::Degraded as u32
+            } else if out.saturated {
                 CommandStatus::Saturated as u32
             } else {
                 CommandStatus::Ok as u32
@@ -90,6 +93,8 @@ pub mod convert {
             active: u32::from(out.active),
             z: out.estimate.z,
             phi_hat: out.estimate.phi_hat,
+            neighbour_stale: u32::from(neighbour_stale),
+            degradation: 0,
         }
     }
 
@@ -102,6 +107,22 @@ pub mod convert {
             },
             active: c.active != 0,
             saturated: c.status == CommandStatus::Saturated as u32,
+            degraded: c.status == CommandStatus::Degraded as u32,
+        }
+    }
+
+    pub fn degradation_code(d: control::Degradation) -> u32 {
+        match d {
+            control::Degradation::SensorMissing => 1,
+            control::Degradation::SensorStuck => 2,
+        }
+    }
+
+    pub fn degradation_of(code: u32) -> Option<control::Degradation> {
+        match code {
+            1 => Some(control::Degradation::SensorMissing),
+            2 => Some(control::Degradation::SensorStuck),
+            _ => None,
         }
     }
 

@@ -122,6 +122,7 @@ pub fn run(args: &PlantArgs) -> Result<ExitCode> {
     let mut waiting: Vec<usize> = (0..n).collect();
     let mut faults = Faults::default();
     let mut last_valid_v = vec![0.0; n];
+    let mut degraded = vec![false; n];
     let mut missing_since: Vec<Option<u64>> = vec![None; n];
     let liveness = Duration::from_millis(args.liveness_ms.unwrap_or(config.runtime.liveness_ms));
     let every = config.record.every;
@@ -189,6 +190,16 @@ pub fn run(args: &PlantArgs) -> Result<ExitCode> {
             )? {
                 Some(c) => {
                     *out = convert::output_of(&c);
+                    let degradation = convert::degradation_of(c.degradation);
+                    let newly_degraded = degradation.filter(|_| !degraded[j]);
+                    degraded[j] |= degradation.is_some();
+                    engine.note(
+                        j,
+                        engine::support::StepReport {
+                            neighbour_stale: c.neighbour_stale != 0,
+                            newly_degraded,
+                        },
+                    );
                     if let Some(since) = missing_since[j].take() {
                         let unix_s = std::time::SystemTime::now()
                             .duration_since(std::time::UNIX_EPOCH)

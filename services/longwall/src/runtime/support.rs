@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use clap::Parser;
-use control::{ControlInput, Controller};
+use control::Controller;
 use wire::{Estimate, FaceName, FaceServices, LockstepBlock, PROTOCOL_VERSION};
 
 use super::{convert, load_config, raise_fd_limit, stop_flag};
@@ -189,11 +189,12 @@ pub fn run(args: &SupportArgs) -> Result<ExitCode> {
     let restored = checkpoint_path
         .as_deref()
         .and_then(|p| load_checkpoint(p, fingerprint, id));
-    let mut controller = match restored {
+    let controller = match restored {
         Some(c) => c.controller,
         None => engine::build_controller(&config, id)
             .context("open-loop runs have no support controllers")?,
     };
+    let mut logic = engine::support::SupportLogic::new(&config, id, controller);
     let checkpoints = checkpoint_path
         .filter(|_| config.runtime.checkpoint_every_ticks > 0)
         .map(|p| checkpoint_writer(p, id));
@@ -223,7 +224,7 @@ pub fn run(args: &SupportArgs) -> Result<ExitCode> {
                 let t = config.tick_time_s(tick);
                 let safe = control::ControlOutput::default();
                 let _ = estimates.send_copy(convert::estimate_msg(id, fingerprint, tick, t, &safe));
-                let mut command = convert::command_msg(id, fingerprint, tick, t, &safe);
+                let mut command = convert::command_msg(id, fingerprint, tick, t, &safe, false);
                 command.status = wire::CommandStatus::Stopping as u32;
                 let _ = commands.send_copy(command);
                 break Err(anyhow::anyhow!(
@@ -284,29 +285,35 @@ pub fn run(args: &SupportArgs) -> Result<ExitCode> {
         let t = config.tick_time_s(k);
         if last_tick.is_none() && k > 0 {
             // Joining a running face: re-anchor and take over from the plant's last valid command.
-            controller.resume(
+            logic.controller_mut().resume(
                 m.position_m,
                 m.last_command_v,
                 config.runtime.resume_blend_ticks,
             );
         }
-        let out = controller.step(&ControlInput {
-            t_s: t,
-            measured_position_m: m.position_m,
-            neighbour: previous,
-        });
+        let (out, report) = logic.step(k, t, m.position_m, previous);
+        if let Some(d) = report.newly_degraded {
+            tracing::warn!(
+                support = id,
+                tick = k,
+                reason = d.as_str(),
+                "sensor fault: safe state (valve centred), degraded"
+            );
+        }
         estimates
             .send_copy(convert::estimate_msg(id, fingerprint, k, t, &out))
             .map_err(|e| anyhow::anyhow!("publishing the estimate: {e:?}"))?;
+        let mut command = convert::command_msg(id, fingerprint, k, t, &out, report.neighbour_stale);
+        command.degradation = logic.degraded().map_or(0, convert::degradation_code);
         commands
-            .send_copy(convert::command_msg(id, fingerprint, k, t, &out))
+            .send_copy(command)
             .map_err(|e| anyhow::anyhow!("publishing the command: {e:?}"))?;
         last_tick = Some(k);
         block.complete(id, generation);
         if let Some(tx) = &checkpoints
             && k % config.runtime.checkpoint_every_ticks == 0
         {
-            match engine::checkpoint::encode(&controller, k, fingerprint) {
+            match engine::checkpoint::encode(logic.controller(), k, fingerprint) {
                 Ok(bytes) => {
                     let _ = tx.try_send(bytes);
                 }
@@ -316,4 +323,43 @@ pub fn run(args: &SupportArgs) -> Result<ExitCode> {
     };
     block.leave(id);
     result.map(|()| ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A checkpoint cut short, filled with garbage, or from another config is refused (the
+    /// support starts fresh); a good one restores the controller.
+    #[test]
+    fn bad_checkpoints_are_refused_without_a_crash() {
+        let dir = std::env::temp_dir().join(format!("longwall-ckpt-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let path = dir.join("support-1.ckpt");
+        let config = scenario::presets::paper_rig().validate().expect("valid");
+        let controller = engine::build_controller(&config, 1).expect("controller");
+        let good =
+            engine::checkpoint::encode(&controller, 77, config.fingerprint()).expect("encode");
+
+        write_atomically(&path, &good).expect("write");
+        let restored =
+            load_checkpoint(&path, config.fingerprint(), 1).expect("a good checkpoint loads");
+        assert_eq!((restored.tick, restored.controller), (77, controller));
+
+        for bad in [
+            good[..good.len() / 2].to_vec(),
+            vec![0xA5; good.len()],
+            Vec::new(),
+        ] {
+            std::fs::write(&path, bad).expect("write");
+            assert!(load_checkpoint(&path, config.fingerprint(), 1).is_none());
+        }
+        write_atomically(&path, &good).expect("write");
+        assert!(
+            load_checkpoint(&path, config.fingerprint() ^ 1, 1).is_none(),
+            "another config's checkpoint"
+        );
+        assert!(load_checkpoint(&dir.join("absent.ckpt"), config.fingerprint(), 1).is_none());
+        let _ = std::fs::remove_dir_all(dir);
+    }
 }
