@@ -45,34 +45,57 @@ pub struct PlantArgs {
 }
 
 /// Drain a command subscriber; return the command for `tick`, if it came.
+/// Why a command cannot be applied, if it cannot.
+fn command_problem(c: &wire::Command, tick: u64, fingerprint: u64, limit_v: f64) -> Option<String> {
+    if c.protocol != PROTOCOL_VERSION {
+        Some(format!(
+            "protocol {} (this plant speaks {PROTOCOL_VERSION})",
+            c.protocol
+        ))
+    } else if c.fingerprint != fingerprint {
+        Some(format!(
+            "config fingerprint {:016x} is not this run's",
+            c.fingerprint
+        ))
+    } else if c.tick != tick {
+        Some(format!("command for tick {} during tick {tick}", c.tick))
+    } else if !c.command_v.is_finite() {
+        Some(format!("non-finite command {}", c.command_v))
+    } else if c.command_v.abs() > limit_v {
+        Some(format!(
+            "command {} V beyond the valve limit ±{limit_v} V",
+            c.command_v
+        ))
+    } else {
+        None
+    }
+}
+
+/// Drain a command subscriber: the valid command for `tick`, if it came, and the problem of the
+/// last rejected one (each rejection is counted).
 fn take_command(
     sub: &CommandSubscriber,
     tick: u64,
     fingerprint: u64,
     limit_v: f64,
     rejected: &mut u64,
-) -> Result<Option<wire::Command>> {
+) -> Result<(Option<wire::Command>, Option<String>)> {
     let mut found = None;
+    let mut problem = None;
     while let Some(sample) = sub
         .receive()
         .map_err(|e| anyhow::anyhow!("receiving a command: {e:?}"))?
     {
         let c = *sample;
-        if c.tick != tick {
-            continue;
+        match command_problem(&c, tick, fingerprint, limit_v) {
+            None => found = Some(c),
+            Some(why) => {
+                *rejected += 1;
+                problem = Some(why);
+            }
         }
-        // Non-finite, out of range, foreign: the safe command instead, counted.
-        if c.protocol != PROTOCOL_VERSION
-            || c.fingerprint != fingerprint
-            || !c.command_v.is_finite()
-            || c.command_v.abs() > limit_v
-        {
-            *rejected += 1;
-            continue;
-        }
-        found = Some(c);
     }
-    Ok(found)
+    Ok((found, problem))
 }
 
 pub fn run(args: &PlantArgs) -> Result<ExitCode> {
@@ -123,6 +146,7 @@ pub fn run(args: &PlantArgs) -> Result<ExitCode> {
     let mut faults = Faults::default();
     let mut last_valid_v = vec![0.0; n];
     let mut degraded = vec![false; n];
+    let mut rejecting = vec![false; n];
     let mut missing_since: Vec<Option<u64>> = vec![None; n];
     let liveness = Duration::from_millis(args.liveness_ms.unwrap_or(config.runtime.liveness_ms));
     let every = config.record.every;
@@ -181,13 +205,27 @@ pub fn run(args: &PlantArgs) -> Result<ExitCode> {
             }
         }
         for (j, out) in outputs.iter_mut().enumerate() {
-            match take_command(
+            let (command, problem) = take_command(
                 &commands[j],
                 k,
                 fingerprint,
                 limit_v,
                 &mut faults.rejected_commands,
-            )? {
+            )?;
+            match (&problem, rejecting[j]) {
+                // Logged once per burst of rejections, not per tick.
+                (Some(why), false) => {
+                    tracing::warn!(
+                        support = j,
+                        tick = k,
+                        "command rejected ({why}): safe command instead"
+                    );
+                    rejecting[j] = true;
+                }
+                (None, true) if command.is_some() => rejecting[j] = false,
+                _ => {}
+            }
+            match command {
                 Some(c) => {
                     *out = convert::output_of(&c);
                     let degradation = convert::degradation_of(c.degradation);
@@ -281,4 +319,54 @@ pub fn run(args: &PlantArgs) -> Result<ExitCode> {
     } else {
         ExitCode::from(130)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn command(tick: u64, u: f64) -> wire::Command {
+        wire::Command {
+            protocol: PROTOCOL_VERSION,
+            support: 0,
+            fingerprint: 7,
+            tick,
+            t_s: 0.0,
+            command_v: u,
+            status: 0,
+            active: 1,
+            z: [0.0; 4],
+            phi_hat: 0.0,
+            neighbour_stale: 0,
+            degradation: 0,
+        }
+    }
+
+    #[test]
+    fn bad_commands_are_named_and_good_ones_pass() {
+        assert_eq!(command_problem(&command(5, 1.0), 5, 7, 10.0), None);
+        for (c, needle) in [
+            (command(5, f64::NAN), "non-finite"),
+            (command(5, f64::INFINITY), "non-finite"),
+            (command(5, -10.5), "valve limit"),
+            (command(4, 1.0), "tick 4"),
+            (
+                wire::Command {
+                    fingerprint: 8,
+                    ..command(5, 1.0)
+                },
+                "fingerprint",
+            ),
+            (
+                wire::Command {
+                    protocol: 1,
+                    ..command(5, 1.0)
+                },
+                "protocol",
+            ),
+        ] {
+            let why = command_problem(&c, 5, 7, 10.0).expect("rejected");
+            assert!(why.contains(needle), "{why}");
+        }
+    }
 }
