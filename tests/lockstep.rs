@@ -95,6 +95,46 @@ fn wait_until(limit: Duration, what: &str, mut ready: impl FnMut() -> bool) {
     }
 }
 
+/// Start `longwall run` on a face of `supports` supports for `duration_s` and wait until it
+/// ticks (its lockstep block exists and the plant has opened the trace).
+fn start_face(
+    face: &str,
+    run_dir: &Path,
+    supports: usize,
+    duration_s: u64,
+    capture_stderr: bool,
+) -> Child {
+    let run = Command::new(LONGWALL)
+        .args([
+            "run",
+            "--quiet",
+            "--preset",
+            "face",
+            "--supports",
+            &supports.to_string(),
+            "--duration",
+            &duration_s.to_string(),
+            "--face",
+            face,
+            "--out",
+            run_dir.to_str().expect("utf8"),
+        ])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(if capture_stderr {
+            Stdio::piped()
+        } else {
+            Stdio::inherit()
+        })
+        .spawn()
+        .expect("spawn run");
+    let block = PathBuf::from(format!("/dev/shm/longwall-{face}.lockstep"));
+    wait_until(Duration::from_secs(60), "the face to start", || {
+        block.exists() && run_dir.join("trace.csv").exists()
+    });
+    run
+}
+
 /// `longwall run` and `longwall sim` produce the same trace, bit for bit.
 fn assert_run_equals_sim(test: &str, scenario: &[&str]) {
     let face = face_name(test);
@@ -188,29 +228,7 @@ fn intruders_are_refused_and_an_interrupted_run_cleans_up() {
     let face = face_name("intruders");
     let dir = scratch(&face);
     let run_dir = dir.join("run");
-    let mut run = Command::new(LONGWALL)
-        .args([
-            "run",
-            "--quiet",
-            "--preset",
-            "face",
-            "--supports",
-            "3",
-            "--duration",
-            "600",
-            "--face",
-            &face,
-            "--out",
-            run_dir.to_str().expect("utf8"),
-        ])
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .spawn()
-        .expect("spawn run");
-    let block = PathBuf::from(format!("/dev/shm/longwall-{face}.lockstep"));
-    wait_until(Duration::from_secs(60), "the face to start", || {
-        block.exists() && run_dir.join("trace.csv").exists()
-    });
+    let mut run = start_face(&face, &run_dir, 3, 600, false);
 
     let config = run_dir.join("config.toml");
     let duplicate = Command::new(SUPPORT)
@@ -283,29 +301,7 @@ fn a_killed_support_is_survived_and_cleaned_up() {
     let face = face_name("killed");
     let dir = scratch(&face);
     let run_dir = dir.join("run");
-    let mut run = Command::new(LONGWALL)
-        .args([
-            "run",
-            "--quiet",
-            "--preset",
-            "face",
-            "--supports",
-            "3",
-            "--duration",
-            "30",
-            "--face",
-            &face,
-            "--out",
-            run_dir.to_str().expect("utf8"),
-        ])
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .spawn()
-        .expect("spawn run");
-    let block = PathBuf::from(format!("/dev/shm/longwall-{face}.lockstep"));
-    wait_until(Duration::from_secs(60), "the face to start", || {
-        block.exists() && run_dir.join("trace.csv").exists()
-    });
+    let mut run = start_face(&face, &run_dir, 3, 30, false);
     let pgrep = Command::new("pgrep")
         .args(["-f", &format!("longwall-support.*--face {face} --id 1")])
         .output()
@@ -637,30 +633,7 @@ fn a_killed_plant_ends_the_run_cleanly() {
     let face = face_name("plantkill");
     let dir = scratch(&face);
     let run_dir = dir.join("run");
-    let mut run = Command::new(LONGWALL)
-        .args([
-            "run",
-            "--quiet",
-            "--preset",
-            "face",
-            "--supports",
-            "4",
-            "--duration",
-            "600",
-            "--face",
-            &face,
-            "--out",
-            run_dir.to_str().expect("utf8"),
-        ])
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn run");
-    let block = PathBuf::from(format!("/dev/shm/longwall-{face}.lockstep"));
-    wait_until(Duration::from_secs(60), "the face to start", || {
-        block.exists() && run_dir.join("trace.csv").exists()
-    });
+    let mut run = start_face(&face, &run_dir, 4, 600, true);
     let pgrep = Command::new("pgrep")
         .args(["-f", &format!("longwall-plant.*--face {face} ")])
         .output()

@@ -154,6 +154,48 @@ impl<'a> FaceServices<'a> {
             .map_err(ice("node creation", &name))
     }
 
+    /// Open (or create) a support's service with the face's limits: one publisher, `subscribers`
+    /// plus the monitor slots, and enough nodes for all of them.
+    fn service<T: core::fmt::Debug + ZeroCopySend>(
+        &self,
+        name: &str,
+        subscribers: usize,
+        history: usize,
+    ) -> Result<PortFactory<T>, WireError> {
+        self.node
+            .service_builder(&service_name(name)?)
+            .publish_subscribe::<T>()
+            .max_publishers(1)
+            .max_subscribers(subscribers + MONITOR_SLOTS)
+            .max_nodes(subscribers + 1 + MONITOR_SLOTS)
+            .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
+            .history_size(history)
+            .enable_safe_overflow(true)
+            .open_or_create()
+            .map_err(ice("open service", name))
+    }
+
+    /// A support's own publisher on one of its services; a second process is refused.
+    fn own_publisher<T: core::fmt::Debug + ZeroCopySend + Sized>(
+        &self,
+        support: usize,
+        name: &str,
+        factory: PortFactory<T>,
+    ) -> Result<Publisher<ipc::Service, T, ()>, WireError> {
+        factory.publisher_builder().create().map_err(|e| match e {
+            iceoryx2::port::publisher::PublisherCreateError::ExceedsMaxSupportedPublishers => {
+                WireError::DuplicateSupport {
+                    id: support,
+                    face: self.face.as_str().to_owned(),
+                    service: name.to_owned(),
+                }
+            }
+            other => ice("publisher", name)(other),
+        })
+    }
+
+    /// The measurement service: like [`Self::service`] with every support subscribed, for a
+    /// slice payload (iceoryx2 builds slices with a builder of their own).
     fn measurements_service(
         &self,
     ) -> Result<
@@ -175,7 +217,7 @@ impl<'a> FaceServices<'a> {
             .history_size(1)
             .enable_safe_overflow(true)
             .open_or_create()
-            .map_err(ice("open measurements", &name))
+            .map_err(ice("open service", &name))
     }
 
     pub fn measurement_publisher(
@@ -198,99 +240,38 @@ impl<'a> FaceServices<'a> {
             .map_err(ice("measurement subscriber", &name))
     }
 
-    fn command_service(
-        &self,
-        support: usize,
-    ) -> Result<
-        iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, Command, ()>,
-        WireError,
-    > {
-        let name = self.face.command(support);
-        self.node
-            .service_builder(&service_name(&name)?)
-            .publish_subscribe::<Command>()
-            .max_publishers(1)
-            .max_subscribers(1 + MONITOR_SLOTS)
-            .max_nodes(2 + MONITOR_SLOTS)
-            .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
-            .history_size(0)
-            .enable_safe_overflow(true)
-            .open_or_create()
-            .map_err(ice("open command", &name))
-    }
-
-    /// The support's own command publisher; refused if another process owns it.
+    /// The support's own command publisher (one subscriber: the plant; no history).
     pub fn command_publisher(&self, support: usize) -> Result<CommandPublisher, WireError> {
         let name = self.face.command(support);
-        self.command_service(support)?
-            .publisher_builder()
-            .create()
-            .map_err(|e| match e {
-                iceoryx2::port::publisher::PublisherCreateError::ExceedsMaxSupportedPublishers => {
-                    WireError::DuplicateSupport {
-                        id: support,
-                        face: self.face.as_str().to_owned(),
-                        service: name.clone(),
-                    }
-                }
-                other => ice("command publisher", &name)(other),
-            })
+        self.own_publisher(support, &name, self.service::<Command>(&name, 1, 0)?)
     }
 
     pub fn command_subscriber(&self, support: usize) -> Result<CommandSubscriber, WireError> {
         let name = self.face.command(support);
-        self.command_service(support)?
+        self.service::<Command>(&name, 1, 0)?
             .subscriber_builder()
             .create()
             .map_err(ice("command subscriber", &name))
     }
 
-    fn estimate_service(
-        &self,
-        support: usize,
-    ) -> Result<
-        iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, Estimate, ()>,
-        WireError,
-    > {
-        let name = self.face.estimate(support);
-        self.node
-            .service_builder(&service_name(&name)?)
-            .publish_subscribe::<Estimate>()
-            .max_publishers(1)
-            .max_subscribers(2 + MONITOR_SLOTS)
-            .max_nodes(3 + MONITOR_SLOTS)
-            .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
-            .history_size(1)
-            .enable_safe_overflow(true)
-            .open_or_create()
-            .map_err(ice("open estimate", &name))
-    }
-
+    /// The support's own estimate publisher (subscribers: the next support and the plant's
+    /// monitors; the last estimate kept for late subscribers).
     pub fn estimate_publisher(&self, support: usize) -> Result<EstimatePublisher, WireError> {
         let name = self.face.estimate(support);
-        self.estimate_service(support)?
-            .publisher_builder()
-            .create()
-            .map_err(|e| match e {
-                iceoryx2::port::publisher::PublisherCreateError::ExceedsMaxSupportedPublishers => {
-                    WireError::DuplicateSupport {
-                        id: support,
-                        face: self.face.as_str().to_owned(),
-                        service: name.clone(),
-                    }
-                }
-                other => ice("estimate publisher", &name)(other),
-            })
+        self.own_publisher(support, &name, self.service::<Estimate>(&name, 2, 1)?)
     }
 
     pub fn estimate_subscriber(&self, support: usize) -> Result<EstimateSubscriber, WireError> {
         let name = self.face.estimate(support);
-        self.estimate_service(support)?
+        self.service::<Estimate>(&name, 2, 1)?
             .subscriber_builder()
             .create()
             .map_err(ice("estimate subscriber", &name))
     }
 }
+
+type PortFactory<T> =
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>;
 
 /// Remove what dead processes of a face left behind (iceoryx2 does not do it for survivors).
 /// Returns how many dead nodes were cleaned.
