@@ -135,6 +135,26 @@ fn start_face(
     run
 }
 
+/// SIGKILL the one process whose command line matches `pattern`.
+fn sigkill_matching(pattern: &str) {
+    let pgrep = Command::new("pgrep")
+        .args(["-f", pattern])
+        .output()
+        .expect("pgrep");
+    let pid = String::from_utf8_lossy(&pgrep.stdout)
+        .lines()
+        .next()
+        .map(str::to_owned)
+        .unwrap_or_else(|| panic!("no process matches {pattern}"));
+    assert!(
+        Command::new("kill")
+            .args(["-KILL", &pid])
+            .status()
+            .expect("kill")
+            .success()
+    );
+}
+
 /// `longwall run` and `longwall sim` produce the same trace, bit for bit.
 fn assert_run_equals_sim(test: &str, scenario: &[&str]) {
     let face = face_name(test);
@@ -302,22 +322,7 @@ fn a_killed_support_is_survived_and_cleaned_up() {
     let dir = scratch(&face);
     let run_dir = dir.join("run");
     let mut run = start_face(&face, &run_dir, 3, 30, false);
-    let pgrep = Command::new("pgrep")
-        .args(["-f", &format!("longwall-support.*--face {face} --id 1")])
-        .output()
-        .expect("pgrep");
-    let pid = String::from_utf8_lossy(&pgrep.stdout)
-        .lines()
-        .next()
-        .map(str::to_owned)
-        .expect("support 1 is running");
-    assert!(
-        Command::new("kill")
-            .args(["-KILL", &pid])
-            .status()
-            .expect("kill")
-            .success()
-    );
+    sigkill_matching(&format!("longwall-support.*--face {face} --id 1"));
     let status = wait_with_watchdog(
         &mut run,
         Duration::from_secs(180),
@@ -634,22 +639,7 @@ fn a_killed_plant_ends_the_run_cleanly() {
     let dir = scratch(&face);
     let run_dir = dir.join("run");
     let mut run = start_face(&face, &run_dir, 4, 600, true);
-    let pgrep = Command::new("pgrep")
-        .args(["-f", &format!("longwall-plant.*--face {face} ")])
-        .output()
-        .expect("pgrep");
-    let pid = String::from_utf8_lossy(&pgrep.stdout)
-        .lines()
-        .next()
-        .map(str::to_owned)
-        .expect("the plant is running");
-    assert!(
-        Command::new("kill")
-            .args(["-KILL", &pid])
-            .status()
-            .expect("kill")
-            .success()
-    );
+    sigkill_matching(&format!("longwall-plant.*--face {face} "));
     let status = wait_with_watchdog(
         &mut run,
         Duration::from_secs(30),
