@@ -741,3 +741,56 @@ fn a_stuck_sensor_and_a_lossy_link_are_survived_and_reported() {
     assert_clean(&face);
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// `longwall bench latency` runs in a short mode and writes the promised fields, one-way and
+/// round trip for the project's wire and the Unix-socket peer, with nothing left behind.
+#[test]
+fn latency_bench_writes_its_report() {
+    let face = face_name("latency");
+    let dir = scratch(&face);
+    let mut child = Command::new(LONGWALL)
+        .args([
+            "bench",
+            "latency",
+            "--samples",
+            "2000",
+            "--out",
+            dir.to_str().expect("utf8"),
+        ])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .spawn()
+        .expect("spawn bench");
+    let bench_pid = child.id();
+    let status = wait_with_watchdog(
+        &mut child,
+        Duration::from_secs(120),
+        "longwall bench latency",
+    );
+    assert!(status.success(), "bench failed: {status}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("bench.json")).expect("bench.json"))
+            .expect("json");
+    assert_eq!(report["bench"], "latency");
+    assert!(report["machine"]["cores"].is_number() && report["machine"]["load1"].is_number());
+    let results = report["results"].as_array().expect("results");
+    for transport in ["iceoryx2", "uds"] {
+        for direction in ["one-way", "round-trip"] {
+            let r = results
+                .iter()
+                .find(|r| r["transport"] == transport && r["direction"] == direction)
+                .unwrap_or_else(|| panic!("no {transport} {direction}"));
+            assert_eq!(r["samples"], 2000, "{r}");
+            for key in ["supports", "p50_us", "p99_us", "p999_us", "max_us"] {
+                assert!(
+                    r[key].is_number(),
+                    "{transport} {direction} lacks {key}: {r}"
+                );
+            }
+        }
+    }
+    let raw = std::fs::read_to_string(dir.join("bench.csv")).expect("bench.csv");
+    assert!(raw.lines().count() > 4000, "raw samples of both transports");
+    assert_clean(&format!("latency{bench_pid}"));
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -118,6 +118,11 @@ pub struct RuntimeConfig {
     pub restarts_per_run: u32,
     /// A resumed controller blends from its last valid command to its own over this many ticks.
     pub resume_blend_ticks: u32,
+    /// Waiting processes poll for this long before they sleep on the futex, µs. 0 (default)
+    /// sleeps at once: right when there are more processes than cores. Worth setting only when
+    /// the plant and every support have a core of their own (then a tick skips the sleep and
+    /// wake-up, ≈35 µs each way on this kind of virtual machine).
+    pub spin_us: u64,
 }
 
 impl Default for RuntimeConfig {
@@ -130,6 +135,7 @@ impl Default for RuntimeConfig {
             restarts_per_support: 5,
             restarts_per_run: 50,
             resume_blend_ticks: 20,
+            spin_us: 0,
         }
     }
 }
@@ -722,6 +728,15 @@ impl Config {
             return Err(invalid(
                 "runtime.liveness_ms",
                 format!("must be in 1..=600000, got {}", r.liveness_ms),
+            ));
+        }
+        if r.spin_us > 10_000 {
+            return Err(invalid(
+                "runtime.spin_us",
+                format!(
+                    "{} µs of spinning per wait is not a wake-up strategy (at most 10000)",
+                    r.spin_us
+                ),
             ));
         }
         if r.restart_backoff_max_ms < r.restart_backoff_ms {

@@ -57,3 +57,17 @@ pub fn set_batch_scheduling() -> std::io::Result<()> {
         Err(std::io::Error::last_os_error())
     }
 }
+
+/// CLOCK_MONOTONIC in nanoseconds: one clock for every process of the machine, so a benchmark
+/// can carry a send time to another process.
+pub fn monotonic_ns() -> u64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes the timespec we own; CLOCK_MONOTONIC always exists on Linux.
+    unsafe {
+        libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts);
+    }
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}

@@ -103,6 +103,19 @@ fn futex_wake(word: &AtomicU32, count: i32) {
     }
 }
 
+/// How long a waiter of a face with `supports` support processes should spin before it sleeps:
+/// only when every process of the face (supports and plant) can have a core of its own, else
+/// spinning steals the core another process needs. Up to 100 µs, the scale of one sleep and
+/// wake-up on this kind of machine.
+pub fn spin_budget(supports: usize) -> Duration {
+    let cores = std::thread::available_parallelism().map_or(1, usize::from);
+    if supports < cores {
+        Duration::from_micros(100)
+    } else {
+        Duration::ZERO
+    }
+}
+
 /// How a wait for the supports ended.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum DoneOutcome {
@@ -374,8 +387,27 @@ impl LockstepBlock {
         waiting_for: &[usize],
         timeout: Duration,
     ) -> DoneOutcome {
+        self.wait_done_spinning(generation, waiting_for, timeout, Duration::ZERO)
+    }
+
+    /// [`Self::wait_done`], polling the count for up to `spin` before sleeping.
+    pub fn wait_done_spinning(
+        &self,
+        generation: u32,
+        waiting_for: &[usize],
+        timeout: Duration,
+        spin: Duration,
+    ) -> DoneOutcome {
         let h = self.header();
         let expected = waiting_for.len() as u32;
+        if !spin.is_zero() {
+            let until = Instant::now() + spin;
+            while h.done.load(Ordering::Acquire) < expected && Instant::now() < until {
+                for _ in 0..64 {
+                    std::hint::spin_loop();
+                }
+            }
+        }
         let deadline = Instant::now() + timeout;
         let all_done = || {
             waiting_for
@@ -418,6 +450,34 @@ impl LockstepBlock {
     }
 
     // ---- support side ----
+
+    /// Sleep until the generation differs from `last` (returns it) or `timeout` passes (None).
+    /// With a `spin` budget it first polls for that long: a waiter with a core of its own then
+    /// skips the sleep and the wake-up (the costly part on a virtual machine).
+    pub fn wait_generation_spinning(
+        &self,
+        last: u32,
+        timeout: Duration,
+        spin: Duration,
+    ) -> Option<u32> {
+        if !spin.is_zero() {
+            let h = self.header();
+            let until = Instant::now() + spin;
+            loop {
+                let current = h.generation.load(Ordering::Acquire);
+                if current != last {
+                    return Some(current);
+                }
+                if Instant::now() >= until {
+                    break;
+                }
+                for _ in 0..64 {
+                    std::hint::spin_loop();
+                }
+            }
+        }
+        self.wait_generation(last, timeout)
+    }
 
     /// Sleep until the generation differs from `last` (returns it) or `timeout` passes (None).
     pub fn wait_generation(&self, last: u32, timeout: Duration) -> Option<u32> {

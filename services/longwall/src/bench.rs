@@ -18,6 +18,11 @@ use crate::rundir;
 pub enum BenchCommand {
     /// The lockstep loop with N support processes against the in-process engine.
     Lockstep(LockstepArgs),
+    /// One exchange plant → support → plant: the project's wire against a Unix socket.
+    Latency(crate::bench_latency::LatencyArgs),
+    /// The far side of `bench latency` (started by it).
+    #[command(hide = true)]
+    LatencyPeer(crate::bench_latency::PeerArgs),
 }
 
 #[derive(Debug, Clone, Args)]
@@ -34,9 +39,9 @@ pub struct LockstepArgs {
 }
 
 #[derive(Debug, Serialize)]
-struct Machine {
-    cores: usize,
-    load1: f64,
+pub struct Machine {
+    pub cores: usize,
+    pub load1: f64,
 }
 
 #[derive(Debug, Serialize)]
@@ -60,7 +65,7 @@ struct Report {
     results: Vec<Case>,
 }
 
-fn machine() -> Machine {
+pub fn machine() -> Machine {
     let load1 = std::fs::read_to_string("/proc/loadavg")
         .ok()
         .and_then(|s| s.split_whitespace().next().and_then(|x| x.parse().ok()))
@@ -176,7 +181,11 @@ fn lockstep_case(n: usize, ticks: u64, dir: &std::path::Path) -> Result<Case> {
 }
 
 pub fn run(command: &BenchCommand) -> Result<ExitCode> {
-    let BenchCommand::Lockstep(args) = command;
+    let args = match command {
+        BenchCommand::Lockstep(args) => args,
+        BenchCommand::Latency(args) => return crate::bench_latency::run(args),
+        BenchCommand::LatencyPeer(args) => return crate::bench_latency::peer(args),
+    };
     if args.supports.is_empty() || args.supports.contains(&0) {
         bail!("--supports needs face sizes >= 1");
     }

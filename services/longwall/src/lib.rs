@@ -3,6 +3,7 @@
 //! services/plant, `longwall-support` in services/support) are thin mains over this library.
 
 pub mod bench;
+pub mod bench_latency;
 pub mod cli;
 pub mod paper;
 pub mod rundir;

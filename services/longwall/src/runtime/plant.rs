@@ -148,6 +148,7 @@ pub fn run(args: &PlantArgs) -> Result<ExitCode> {
     let mut degraded = vec![false; n];
     let mut rejecting = vec![false; n];
     let mut missing_since: Vec<Option<u64>> = vec![None; n];
+    let spin = Duration::from_micros(config.runtime.spin_us);
     let liveness = Duration::from_millis(args.liveness_ms.unwrap_or(config.runtime.liveness_ms));
     let every = config.record.every;
     let limit_v = config
@@ -194,7 +195,9 @@ pub fn run(args: &PlantArgs) -> Result<ExitCode> {
         {
             trace.write_rows(rows)?;
         }
-        if let DoneOutcome::Missing(lost) = block.wait_done(generation, &waiting, liveness) {
+        if let DoneOutcome::Missing(lost) =
+            block.wait_done_spinning(generation, &waiting, liveness, spin)
+        {
             for j in lost {
                 tracing::warn!(
                     support = j,

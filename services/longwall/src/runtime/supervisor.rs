@@ -244,6 +244,13 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
         .spawn()
         .with_context(|| format!("cannot start {}", plant_bin.display()))?;
     let checkpoints = dir.join("checkpoints");
+    // Checkpoints are for restarts within this run: a new run into an old directory must not
+    // resume from the last run's state.
+    if checkpoints.exists() {
+        std::fs::remove_dir_all(&checkpoints).with_context(|| {
+            format!("cannot clear old checkpoints in {}", checkpoints.display())
+        })?;
+    }
     std::fs::create_dir_all(&checkpoints)
         .with_context(|| format!("cannot create {}", checkpoints.display()))?;
     let spawn_support = |j: usize| -> Result<Child> {

@@ -208,6 +208,7 @@ pub fn run(args: &SupportArgs) -> Result<ExitCode> {
     // Start from what this id last completed: a restarted process takes up the generation its
     // predecessor died in instead of waiting for the next.
     let mut last_generation = block.completed_generation(id);
+    let spin = Duration::from_micros(config.runtime.spin_us);
     let mut last_tick: Option<u64> = None;
     // The neighbour's recent estimates; it may already have published tick k when we read.
     let mut recent: [Option<Estimate>; wire::services::SUBSCRIBER_BUFFER] =
@@ -216,7 +217,8 @@ pub fn run(args: &SupportArgs) -> Result<ExitCode> {
         if stop.load(Ordering::Relaxed) {
             break Ok(());
         }
-        let Some(generation) = block.wait_generation(last_generation, Duration::from_millis(100))
+        let Some(generation) =
+            block.wait_generation_spinning(last_generation, Duration::from_millis(100), spin)
         else {
             if !wire::sync::process_alive(block.plant_pid()) {
                 // Safe state: valve centred, said on both services for whoever listens.
