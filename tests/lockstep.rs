@@ -794,3 +794,36 @@ fn latency_bench_writes_its_report() {
     assert_clean(&format!("latency{bench_pid}"));
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// `longwall run` itself SIGKILLed: its plant and supports notice (the kernel signals them when
+/// their parent dies), stop and exit instead of living on as orphans; `longwall cleanup` then
+/// removes what is left of the face.
+#[test]
+fn children_of_a_killed_supervisor_do_not_live_on() {
+    let face = face_name("orphans");
+    let dir = scratch(&face);
+    let run_dir = dir.join("run");
+    let mut run = start_face(&face, &run_dir, 3, 600, false);
+    assert!(
+        Command::new("kill")
+            .args(["-KILL", &run.id().to_string()])
+            .status()
+            .expect("kill")
+            .success()
+    );
+    let _ = run.wait();
+    wait_until(
+        Duration::from_secs(20),
+        "the face's processes to exit",
+        || {
+            let out = Command::new("pgrep")
+                .args(["-f", &format!("--face {face} ")])
+                .output()
+                .expect("pgrep");
+            String::from_utf8_lossy(&out.stdout).trim().is_empty()
+        },
+    );
+    wire_cleanup(&face);
+    assert_clean(&face);
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -71,3 +71,25 @@ pub fn monotonic_ns() -> u64 {
     }
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
 }
+
+/// Ask the kernel to send this process SIGTERM when its parent dies, so the children of a
+/// `longwall run` that was itself killed do not live on as orphans. Returns false if the parent
+/// is already gone.
+pub fn terminate_with_parent() -> std::io::Result<bool> {
+    // SAFETY: prctl(PR_SET_PDEATHSIG) takes a signal number and touches no memory of ours.
+    if unsafe {
+        libc::prctl(
+            libc::PR_SET_PDEATHSIG,
+            libc::SIGTERM as libc::c_ulong,
+            0,
+            0,
+            0,
+        )
+    } != 0
+    {
+        return Err(std::io::Error::last_os_error());
+    }
+    // The parent may have died before the prctl: then we were re-parented already.
+    // SAFETY: getppid has no failure modes and no memory effects.
+    Ok(unsafe { libc::getppid() } != 1)
+}

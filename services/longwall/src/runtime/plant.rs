@@ -39,6 +39,9 @@ pub struct PlantArgs {
     /// config's runtime.liveness_ms).
     #[arg(long)]
     pub liveness_ms: Option<u64>,
+    /// Stop (as on SIGTERM) when the parent process dies (set by `longwall run`).
+    #[arg(long)]
+    pub die_with_parent: bool,
     /// How long to wait for every support to join, s.
     #[arg(long, default_value_t = 120)]
     pub startup_timeout_s: u64,
@@ -103,6 +106,9 @@ pub fn run(args: &PlantArgs) -> Result<ExitCode> {
     raise_fd_limit();
     let face = FaceName::new(&args.face)?;
     let stop = stop_flag();
+    if args.die_with_parent && !wire::process::terminate_with_parent().unwrap_or(true) {
+        bail!("the process that started this plant is gone");
+    }
     let n = config.face.supports;
     let fingerprint = config.fingerprint();
     let started = Instant::now();

@@ -238,6 +238,7 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
             face.as_str().as_ref(),
             "--out".as_ref(),
             dir.as_os_str(),
+            "--die-with-parent".as_ref(),
         ])
         .stdin(Stdio::null())
         .stdout(Stdio::null())
@@ -264,6 +265,7 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
                 j.to_string().as_ref(),
                 "--checkpoint-dir".as_ref(),
                 checkpoints.as_os_str(),
+                "--die-with-parent".as_ref(),
             ])
             .stdin(Stdio::null())
             .stdout(Stdio::null())

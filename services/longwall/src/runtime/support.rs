@@ -33,6 +33,9 @@ pub struct SupportArgs {
     /// How long to wait for the plant to come up, s.
     #[arg(long, default_value_t = 60)]
     pub startup_timeout_s: u64,
+    /// Stop (as on SIGTERM) when the parent process dies (set by `longwall run`).
+    #[arg(long)]
+    pub die_with_parent: bool,
     /// Where to keep this support's checkpoint (`support-<id>.ckpt`); none without it.
     #[arg(long)]
     pub checkpoint_dir: Option<PathBuf>,
@@ -147,6 +150,9 @@ pub fn run(args: &SupportArgs) -> Result<ExitCode> {
     }
     let face = FaceName::new(&args.face)?;
     let stop = stop_flag();
+    if args.die_with_parent && !wire::process::terminate_with_parent().unwrap_or(true) {
+        bail!("support {id}: the process that started it is gone");
+    }
 
     let deadline = Instant::now() + Duration::from_secs(args.startup_timeout_s);
     let block = loop {
