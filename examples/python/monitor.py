@@ -1,0 +1,105 @@
+#!/usr/bin/env python3
+"""Live view of a running longwall face, over iceoryx2 from Python.
+
+Subscribes to the `Estimate` service of one or more supports of a running face
+(`longwall run --face NAME ...`) and prints each support's estimates as they arrive.
+
+    python3 examples/python/monitor.py --face NAME [--supports 0,1,2] [--samples N]
+
+Every longwall face keeps its iceoryx2 files under the prefix `iox2_lw_<face>_`; the monitor
+uses the same prefix, or it would see no services. Needs the `iceoryx2` package of the same
+version as the Rust crate (0.10.0): `pip install iceoryx2==0.10.0`.
+"""
+
+import argparse
+import ctypes
+import math
+import sys
+import time
+
+import iceoryx2 as iox2
+
+
+class Estimate(ctypes.Structure):
+    """`longwall::Estimate.v1` (crates/wire/src/messages.rs): 88 bytes, 8-byte aligned."""
+
+    _fields_ = [
+        ("protocol", ctypes.c_uint32),
+        ("support", ctypes.c_uint32),
+        ("fingerprint", ctypes.c_uint64),
+        ("tick", ctypes.c_uint64),
+        ("t_s", ctypes.c_double),
+        ("z", ctypes.c_double * 4),
+        ("phi_hat", ctypes.c_double),
+        ("command_v", ctypes.c_double),
+        ("active", ctypes.c_uint32),
+        ("reserved", ctypes.c_uint32),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "longwall::Estimate.v1"
+
+
+assert ctypes.sizeof(Estimate) == 88 and ctypes.alignment(Estimate) == 8
+
+
+def face_node(face: str):
+    config = iox2.config.global_config()
+    config.global_cfg.prefix = iox2.FileName.new(f"iox2_lw_{face}_")
+    return iox2.NodeBuilder.new().config(config).create(iox2.ServiceType.Ipc)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--face", required=True, help="the face name given to `longwall run --face`")
+    parser.add_argument("--supports", default="0", help="comma-separated support ids (default 0)")
+    parser.add_argument("--samples", type=int, default=0, help="stop after this many estimates (0: run until Ctrl-C)")
+    parser.add_argument("--timeout", type=float, default=30.0, help="give up after this many seconds without data")
+    args = parser.parse_args()
+
+    iox2.set_log_level_from_env_or(iox2.LogLevel.Error)
+    node = face_node(args.face)
+    supports = [int(s) for s in args.supports.split(",") if s.strip()]
+    subscribers = {}
+    for j in supports:
+        name = iox2.ServiceName.new(f"longwall/{args.face}/support/{j}/estimate")
+        service = node.service_builder(name).publish_subscribe(Estimate).open()
+        subscribers[j] = service.subscriber_builder().create()
+
+    seen = 0
+    last_data = time.monotonic()
+    print("support tick t_s z1_m z2_mps z3_mps2 z4_mps3 phi_hat u_v active", flush=True)
+    try:
+        while args.samples == 0 or seen < args.samples:
+            got = False
+            for j, subscriber in subscribers.items():
+                while True:
+                    sample = subscriber.receive()
+                    if sample is None:
+                        break
+                    e = sample.payload().contents
+                    got = True
+                    seen += 1
+                    values = [e.t_s, *e.z, e.phi_hat, e.command_v]
+                    if not all(math.isfinite(v) for v in values):
+                        print(f"support {j}: non-finite estimate at tick {e.tick}", file=sys.stderr)
+                        return 1
+                    print(f"{e.support} {e.tick} {e.t_s:.3f} {e.z[0]:.6f} {e.z[1]:.5f} {e.z[2]:.4f} {e.z[3]:.2f} {e.phi_hat:.2f} {e.command_v:.4f} {e.active}", flush=True)
+                    if args.samples and seen >= args.samples:
+                        return 0
+            now = time.monotonic()
+            if got:
+                last_data = now
+            elif now - last_data > args.timeout:
+                print(f"no estimates for {args.timeout} s: is face `{args.face}` running?", file=sys.stderr)
+                return 1
+            else:
+                node.wait(iox2.Duration.from_millis(5))
+    except iox2.NodeWaitFailure:
+        pass
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
