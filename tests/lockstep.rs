@@ -833,7 +833,9 @@ fn children_of_a_killed_supervisor_do_not_live_on() {
 #[test]
 fn python_monitor_reads_a_running_face() {
     let python = std::env::var("LONGWALL_PYTHON").unwrap_or_else(|_| "python3".to_owned());
-    let probe = Command::new(&python).args(["-c", "import iceoryx2"]).output();
+    let probe = Command::new(&python)
+        .args(["-c", "import iceoryx2"])
+        .output();
     assert!(
         probe.as_ref().is_ok_and(|o| o.status.success()),
         "{python} cannot import iceoryx2: install it with `python3 -m pip install iceoryx2==0.10.0` (or point LONGWALL_PYTHON at such an interpreter)"
@@ -844,7 +846,17 @@ fn python_monitor_reads_a_running_face() {
     let mut run = start_face(&face, &run_dir, 3, 600, false);
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/python/monitor.py");
     let mut monitor = Command::new(&python)
-        .args([script.to_str().expect("utf8"), "--face", &face, "--supports", "1,2", "--samples", "40", "--timeout", "20"])
+        .args([
+            script.to_str().expect("utf8"),
+            "--face",
+            &face,
+            "--supports",
+            "1,2",
+            "--samples",
+            "40",
+            "--timeout",
+            "20",
+        ])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -854,8 +866,18 @@ fn python_monitor_reads_a_running_face() {
     let mut err = String::new();
     {
         use std::io::Read;
-        monitor.stdout.take().expect("stdout").read_to_string(&mut out).expect("read");
-        monitor.stderr.take().expect("stderr").read_to_string(&mut err).expect("read");
+        monitor
+            .stdout
+            .take()
+            .expect("stdout")
+            .read_to_string(&mut out)
+            .expect("read");
+        monitor
+            .stderr
+            .take()
+            .expect("stderr")
+            .read_to_string(&mut err)
+            .expect("read");
     }
     assert!(status.success(), "monitor failed: {err}\n{out}");
     let mut last_tick = [0u64; 3];
@@ -867,12 +889,21 @@ fn python_monitor_reads_a_running_face() {
         let z1: f64 = f[3].parse().expect("z1");
         assert!(support == 1 || support == 2, "{line}");
         assert!(tick > last_tick[support], "ticks must advance: {line}");
-        assert!((-0.01..=0.12).contains(&z1), "a position on the 100 mm push: {line}");
+        assert!(
+            (-0.01..=0.12).contains(&z1),
+            "a position on the 100 mm push: {line}"
+        );
         last_tick[support] = tick;
         rows += 1;
     }
     assert_eq!(rows, 40, "{out}");
-    assert!(Command::new("kill").args(["-INT", &run.id().to_string()]).status().expect("kill").success());
+    assert!(
+        Command::new("kill")
+            .args(["-INT", &run.id().to_string()])
+            .status()
+            .expect("kill")
+            .success()
+    );
     wait_with_watchdog(&mut run, Duration::from_secs(60), "the face");
     assert_clean(&face);
     let _ = std::fs::remove_dir_all(dir);
