@@ -908,3 +908,72 @@ fn python_monitor_reads_a_running_face() {
     assert_clean(&face);
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// The deploy files: the example config documents exactly the `face` preset (so its values are
+/// the defaults), the preset files are what `longwall preset` prints, and `systemd-analyze
+/// verify` accepts the units (with their paths pointed at this build).
+#[test]
+fn deploy_files_are_in_sync_and_valid() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let example = std::fs::read_to_string(root.join("deploy/example.toml")).expect("example.toml");
+    let example = scenario::Config::from_toml(&example).expect("example.toml parses");
+    assert_eq!(
+        example,
+        scenario::presets::face(),
+        "deploy/example.toml must equal the face preset: regenerate its values"
+    );
+    for name in scenario::presets::NAMES {
+        let out = Command::new(LONGWALL)
+            .args(["preset", name])
+            .output()
+            .expect("longwall preset");
+        assert!(out.status.success());
+        let file = std::fs::read_to_string(root.join(format!("deploy/presets/{name}.toml")))
+            .expect("preset file");
+        assert_eq!(
+            String::from_utf8_lossy(&out.stdout),
+            file,
+            "deploy/presets/{name}.toml is stale: `longwall preset {name} > deploy/presets/{name}.toml`"
+        );
+    }
+    let units = std::env::temp_dir().join(format!("longwall-units-{}", std::process::id()));
+    std::fs::create_dir_all(&units).expect("dir");
+    let bin_dir = Path::new(LONGWALL)
+        .parent()
+        .expect("bin dir")
+        .display()
+        .to_string();
+    let env_file = root
+        .join("deploy/systemd/longwall.env")
+        .canonicalize()
+        .expect("env file")
+        .display()
+        .to_string();
+    for unit in [
+        "longwall-plant.service",
+        "longwall-support@.service",
+        "longwall-face.target",
+    ] {
+        let text = std::fs::read_to_string(root.join("deploy/systemd").join(unit)).expect("unit");
+        let text = text
+            .replace("/usr/local/bin", &bin_dir)
+            .replace("/etc/longwall/longwall.env", &env_file);
+        std::fs::write(units.join(unit), text).expect("write");
+    }
+    let out = Command::new("systemd-analyze")
+        .current_dir(&units)
+        .args([
+            "verify",
+            "longwall-plant.service",
+            "longwall-support@3.service",
+            "longwall-face.target",
+        ])
+        .output()
+        .expect("systemd-analyze (Debian package systemd) must be installed");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success() && stderr.trim().is_empty(),
+        "systemd-analyze verify: {stderr}"
+    );
+    let _ = std::fs::remove_dir_all(units);
+}

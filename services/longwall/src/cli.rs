@@ -28,6 +28,11 @@ pub enum Command {
     /// Benchmarks of the runtime.
     #[command(subcommand)]
     Bench(crate::bench::BenchCommand),
+    /// Print a preset's complete config (TOML): a starting point for a config file.
+    Preset {
+        /// paper-sine, paper-rig or face.
+        name: String,
+    },
     /// Remove what a stopped or crashed face left in /dev/shm and iceoryx2's directory.
     Cleanup {
         /// The face name (as given to `longwall run --face`).
@@ -138,6 +143,16 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Run(args) => crate::runtime::supervisor::run(&args),
         Command::Bench(command) => crate::bench::run(&command),
+        Command::Preset { name } => {
+            let config = presets::by_name(&name).with_context(|| {
+                format!(
+                    "unknown preset `{name}`; known presets: {}",
+                    presets::NAMES.join(", ")
+                )
+            })?;
+            print!("{}", config.validate()?.to_toml());
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Cleanup { face } => {
             let face = wire::FaceName::new(&face)?;
             if let Ok(block) = wire::LockstepBlock::open(&face)
