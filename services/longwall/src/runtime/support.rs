@@ -46,16 +46,25 @@ pub struct SupportArgs {
 /// wait for it (bounded). A live holder is a genuine duplicate and refused at once.
 fn own_publisher<P>(
     block: &LockstepBlock,
+    face: &FaceName,
     id: usize,
     mut create: impl FnMut() -> Result<P, wire::WireError>,
 ) -> Result<P> {
-    let deadline = Instant::now() + Duration::from_secs(5);
+    let started = Instant::now();
+    let mut cleaned = false;
     loop {
         match create() {
             Ok(p) => return Ok(p),
             Err(wire::WireError::DuplicateSupport { .. })
-                if !wire::process::alive(block.holder(id)) && Instant::now() < deadline =>
+                if !wire::process::alive(block.holder(id))
+                    && started.elapsed() < Duration::from_secs(5) =>
             {
+                // Nobody else removed the dead predecessor's ports (no `longwall run`, e.g.
+                // under systemd): do it ourselves.
+                if !cleaned && started.elapsed() > Duration::from_millis(50) {
+                    wire::services::cleanup_dead_nodes(face);
+                    cleaned = true;
+                }
                 std::thread::sleep(Duration::from_millis(1));
             }
             Err(e) => return Err(e.into()),
@@ -177,8 +186,8 @@ pub fn run(args: &SupportArgs) -> Result<ExitCode> {
     }
     let node = FaceServices::node(&face, &format!("support-{id}"))?;
     let services = FaceServices::new(&node, face.clone(), config.face.max_supports);
-    let commands = own_publisher(&block, id, || services.command_publisher(id))?;
-    let estimates = own_publisher(&block, id, || services.estimate_publisher(id))?;
+    let commands = own_publisher(&block, &face, id, || services.command_publisher(id))?;
+    let estimates = own_publisher(&block, &face, id, || services.estimate_publisher(id))?;
     let measurements = services.measurement_subscriber()?;
     let neighbour = id
         .checked_sub(1)
