@@ -461,6 +461,7 @@ fn an_idle_support_uses_no_cpu() {
             "30",
         ])
         .stdin(Stdio::null())
+        .stderr(Stdio::null()) // it is stopped while it waits: an expected error
         .spawn()
         .expect("spawn plant");
     let mut support = Command::new(SUPPORT)
