@@ -344,37 +344,33 @@ fn a_killed_support_is_survived_and_cleaned_up() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
+/// Run `longwall bench ARGS --out DIR` under the watchdog; its pid (benchmarks name their faces
+/// after it) and its bench.json.
+fn run_bench(args: &[&str], dir: &Path) -> (u32, serde_json::Value) {
+    let mut child = Command::new(LONGWALL)
+        .arg("bench")
+        .args(args)
+        .args(["--out", dir.to_str().expect("utf8")])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .spawn()
+        .expect("spawn bench");
+    let pid = child.id();
+    let status = wait_with_watchdog(&mut child, Duration::from_secs(120), "longwall bench");
+    assert!(status.success(), "longwall bench {args:?} failed: {status}");
+    let report =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("bench.json")).expect("bench.json"))
+            .expect("json");
+    (pid, report)
+}
+
 /// The lockstep benchmark runs in a short mode and writes the promised fields (no timing is
 /// asserted: benchmarks report numbers, tests check behaviour).
 #[test]
 fn lockstep_bench_writes_its_report() {
     let face = face_name("bench");
     let dir = scratch(&face);
-    let mut child = Command::new(LONGWALL)
-        .args([
-            "bench",
-            "lockstep",
-            "--supports",
-            "1,3",
-            "--ticks",
-            "200",
-            "--out",
-            dir.to_str().expect("utf8"),
-        ])
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .spawn()
-        .expect("spawn bench");
-    let bench_pid = child.id();
-    let status = wait_with_watchdog(
-        &mut child,
-        Duration::from_secs(120),
-        "longwall bench lockstep",
-    );
-    assert!(status.success(), "bench failed: {status}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("bench.json")).expect("bench.json"))
-            .expect("json");
+    let (bench_pid, report) = run_bench(&["lockstep", "--supports", "1,3", "--ticks", "200"], &dir);
     assert_eq!(report["bench"], "lockstep");
     assert!(report["command"].is_string());
     assert!(
@@ -749,29 +745,7 @@ fn a_stuck_sensor_and_a_lossy_link_are_survived_and_reported() {
 fn latency_bench_writes_its_report() {
     let face = face_name("latency");
     let dir = scratch(&face);
-    let mut child = Command::new(LONGWALL)
-        .args([
-            "bench",
-            "latency",
-            "--samples",
-            "2000",
-            "--out",
-            dir.to_str().expect("utf8"),
-        ])
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .spawn()
-        .expect("spawn bench");
-    let bench_pid = child.id();
-    let status = wait_with_watchdog(
-        &mut child,
-        Duration::from_secs(120),
-        "longwall bench latency",
-    );
-    assert!(status.success(), "bench failed: {status}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("bench.json")).expect("bench.json"))
-            .expect("json");
+    let (bench_pid, report) = run_bench(&["latency", "--samples", "2000"], &dir);
     assert_eq!(report["bench"], "latency");
     assert!(report["machine"]["cores"].is_number() && report["machine"]["load1"].is_number());
     let results = report["results"].as_array().expect("results");
