@@ -595,11 +595,23 @@ fn assert_survives_a_kill(test: &str, scenario: &[&str], kill: &str) {
         .iter()
         .map(|u| max_step(u))
         .fold(0.0, f64::max);
+    let fault_commands = commands_by_support(&fault_dir.join("trace.csv"));
     for r in f["faults"]["resumed"].as_array().expect("resumed") {
         let jump = r["command_jump_v"].as_f64().expect("jump");
         assert!(
             jump <= largest_clean_step,
             "resumed with a jump of {jump} V; the fault-free run never moved more than {largest_clean_step} V in a tick"
+        );
+        // Nor does it ring afterwards: the 200 ms after the takeover stay as smooth.
+        let (j, k) = (
+            r["support"].as_u64().expect("support") as usize,
+            r["tick"].as_u64().expect("tick") as usize,
+        );
+        let after = &fault_commands[j][k..(k + 200).min(fault_commands[j].len())];
+        assert!(
+            max_step(after) <= largest_clean_step,
+            "support {j} rang after resuming: {} V in a tick",
+            max_step(after)
         );
     }
     assert!(

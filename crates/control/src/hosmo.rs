@@ -103,6 +103,15 @@ impl Hosmo {
         self.gains = self.tuning.gains_for(self.tuning.lipschitz_at(0.0));
     }
 
+    /// Re-anchor on a measurement with derivatives believed good (a restart from saved state
+    /// with the plan's derivatives): no acquisition phase, the tracking gains at once.
+    pub fn reanchor(&mut self, position_m: f64, derivatives: [f64; 3]) {
+        self.z = [position_m, derivatives[0], derivatives[1], derivatives[2]];
+        self.anchored = true;
+        self.age_s = self.tuning.acquisition_s;
+        self.gains = self.tuning.effective_gains();
+    }
+
     pub fn is_anchored(&self) -> bool {
         self.anchored
     }

@@ -87,7 +87,7 @@ pub trait Controller: std::fmt::Debug + Send {
     /// Take over after a restart from restored state: re-anchor on the current measurement and
     /// blend from `last_command_v` (the last valid command before the restart) to the
     /// controller's own command over `blend_ticks` ticks, so the valve sees no bump.
-    fn resume(&mut self, measured_position_m: f64, last_command_v: f64, blend_ticks: u32);
+    fn resume(&mut self, t_s: f64, measured_position_m: f64, last_command_v: f64, blend_ticks: u32);
     /// The lumped input gain the controller assumes (g1 of Eq. 4), m/s³/V; Φ is defined against
     /// it. `None` for controllers without a model.
     fn nominal_input_gain(&self) -> Option<f64>;
@@ -129,10 +129,16 @@ impl Controller for AnyController {
         }
     }
 
-    fn resume(&mut self, measured_position_m: f64, last_command_v: f64, blend_ticks: u32) {
+    fn resume(
+        &mut self,
+        t_s: f64,
+        measured_position_m: f64,
+        last_command_v: f64,
+        blend_ticks: u32,
+    ) {
         match self {
-            Self::Pi(c) => c.resume(measured_position_m, last_command_v, blend_ticks),
-            Self::Nnoc(c) => c.resume(measured_position_m, last_command_v, blend_ticks),
+            Self::Pi(c) => c.resume(t_s, measured_position_m, last_command_v, blend_ticks),
+            Self::Nnoc(c) => c.resume(t_s, measured_position_m, last_command_v, blend_ticks),
         }
     }
 }

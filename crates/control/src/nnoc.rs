@@ -162,11 +162,23 @@ impl Nnoc {
 }
 
 impl Controller for Nnoc {
-    fn resume(&mut self, measured_position_m: f64, last_command_v: f64, blend_ticks: u32) {
-        // The restored derivatives are from the checkpoint's tick; the position is now, and the
-        // acquisition phase restarts so the observer locks on again within a few ticks.
+    fn resume(
+        &mut self,
+        t_s: f64,
+        measured_position_m: f64,
+        last_command_v: f64,
+        blend_ticks: u32,
+    ) {
+        // The saved derivatives are from the checkpoint's tick, up to tens of ms old. A support
+        // that was tracking moves as planned, so the plan's speed and acceleration are the best
+        // guess now; ẑ4 (Φ with input injection, or the jerk) changes slowly and is kept. No
+        // acquisition phase: its high gains would turn the guess's error into valve chatter.
         let z = self.hosmo.state();
-        self.hosmo.anchor(measured_position_m, [z[1], z[2], z[3]]);
+        let plan = self.trajectory.sample(t_s);
+        self.hosmo.reanchor(
+            measured_position_m,
+            [plan.velocity_mps, plan.acceleration_mps2, z[3]],
+        );
         self.last_command_v = last_command_v;
         self.resume_blend = crate::ResumeBlend::new(last_command_v, blend_ticks);
     }

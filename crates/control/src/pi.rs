@@ -50,7 +50,13 @@ impl Pi {
 }
 
 impl Controller for Pi {
-    fn resume(&mut self, _measured_position_m: f64, last_command_v: f64, blend_ticks: u32) {
+    fn resume(
+        &mut self,
+        _t_s: f64,
+        _measured_position_m: f64,
+        last_command_v: f64,
+        blend_ticks: u32,
+    ) {
         self.resume_blend = crate::ResumeBlend::new(last_command_v, blend_ticks);
     }
 

@@ -303,6 +303,7 @@ pub fn run(args: &SupportArgs) -> Result<ExitCode> {
         if last_tick.is_none() && k > 0 {
             // Joining a running face: re-anchor and take over from the plant's last valid command.
             logic.controller_mut().resume(
+                t,
                 m.position_m,
                 m.last_command_v,
                 config.runtime.resume_blend_ticks,
