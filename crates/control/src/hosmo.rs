@@ -38,7 +38,8 @@ pub struct HosmoTuning {
     pub input_injection: bool,
     /// Acquisition: right after anchoring, the observer runs with this larger L and decays
     /// geometrically to `lipschitz` over `acquisition_s`, so it locks on within a few ticks (a
-    /// bad start, a restart) and then filters as the tracking L allows. 0 = no acquisition.
+    /// bad start) and then filters as the tracking L allows; a restart from a checkpoint skips
+    /// it (see `Hosmo::reanchor`). 0 = no acquisition.
     #[serde(default)]
     pub acquisition_lipschitz: f64,
     /// Length of the acquisition phase, s.

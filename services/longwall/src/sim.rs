@@ -45,7 +45,17 @@ pub fn run(args: &SimArgs) -> Result<ExitCode> {
     let mut trace = rundir::TraceWriter::create(&dir)?;
     let every = config.record.every;
     let mut tick_us: Vec<f64> = Vec::with_capacity(config.ticks().min(10_000_000) as usize);
+    let total_s = config.timing.duration_s;
+    let bar = crate::progress(total_s, args.quiet);
     while !engine.is_done() {
+        if engine.tick() % 250 == 0 {
+            crate::show_progress(
+                &bar,
+                config.tick_time_s(engine.tick()),
+                total_s,
+                started.elapsed().as_secs_f64(),
+            );
+        }
         let tick_started = Instant::now();
         if stop.load(Ordering::Relaxed) {
             tracing::warn!(
@@ -62,6 +72,7 @@ pub fn run(args: &SimArgs) -> Result<ExitCode> {
         tick_us.push(tick_started.elapsed().as_secs_f64() * 1e6);
     }
     let wall_s = started.elapsed().as_secs_f64();
+    bar.finish_and_clear();
     let trace_sha256 = trace.finish()?;
     let complete = engine.is_done();
     let summary = rundir::summary(

@@ -294,6 +294,8 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
     let mut faults = Supervision::new(n, config.runtime);
     let mut block: Option<wire::LockstepBlock> = None;
     let dt = config.timing.dt_control_s;
+    let bar = crate::progress(config.timing.duration_s, args.quiet);
+    let mut ticking_since: Option<Instant> = None;
     // Wait for the plant; it ends the run. Dead supports are restarted within their budgets.
     let plant_status = loop {
         if stop.load(Ordering::Relaxed) {
@@ -311,6 +313,15 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
         let sim_s = block
             .as_ref()
             .map_or(0.0, |b| f64::from(b.generation().saturating_sub(1)) * dt);
+        if sim_s > 0.0 {
+            let since = *ticking_since.get_or_insert_with(Instant::now);
+            crate::show_progress(
+                &bar,
+                sim_s,
+                config.timing.duration_s,
+                since.elapsed().as_secs_f64(),
+            );
+        }
         while let Some(&(at, j)) = kills.last()
             && at <= sim_s
         {
@@ -372,6 +383,7 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
         std::thread::sleep(Duration::from_millis(if busy { 1 } else { 5 }));
     };
     drop(block);
+    bar.finish_and_clear();
     let plant_done = Instant::now();
     let killed = stop_all(&mut supports);
     let shutdown_s = plant_done.elapsed().as_secs_f64();
