@@ -422,7 +422,7 @@ fn cpu_ticks(pid: u32) -> u64 {
 }
 
 /// A support blocked waiting for its tick sleeps in the kernel: over two seconds of waiting it
-/// uses no measurable CPU (at most one scheduler tick, 10 ms, for its 100 ms stop checks).
+/// uses no measurable CPU (at most two 10 ms clock ticks, for its 100 ms stop checks).
 #[test]
 fn an_idle_support_uses_no_cpu() {
     let face = face_name("idle");
@@ -489,7 +489,9 @@ fn an_idle_support_uses_no_cpu() {
         wait_with_watchdog(child, Duration::from_secs(30), "a stopped process");
     }
     assert!(
-        used <= 1,
+        // Clock-tick accounting can charge a whole 10 ms tick to a process that merely woke at
+        // a tick boundary; a spinning or polling support would show about 200.
+        used <= 2,
         "an idle support used {used} clock ticks of CPU in 2 s"
     );
     wire_cleanup(&face);
