@@ -129,7 +129,7 @@ impl Default for RuntimeConfig {
     fn default() -> Self {
         Self {
             liveness_ms: 1000,
-            checkpoint_every_ticks: 50,
+            checkpoint_every_ticks: 500,
             restart_backoff_ms: 100,
             restart_backoff_max_ms: 5000,
             restarts_per_support: 5,

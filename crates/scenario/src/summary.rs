@@ -82,6 +82,9 @@ pub struct Runtime {
     /// Percentiles of the wall time of one tick, µs (p50, p99, p99.9, max).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tick_us: Option<TickPercentiles>,
+    /// Real-time runs only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub realtime: Option<RealtimeStats>,
     /// Distributed runs: from the plant's start until every support had joined, s.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub startup_s: Option<f64>,
@@ -103,10 +106,26 @@ impl Runtime {
                 0.0
             },
             tick_us: None,
+            realtime: None,
             startup_s: None,
             shutdown_s: None,
         }
     }
+}
+
+/// What a real-time run (`longwall run --mode realtime`) measured.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct RealtimeStats {
+    pub rate_hz: f64,
+    /// Support-ticks whose command for that tick had not arrived by the next tick.
+    pub deadline_misses: u64,
+    pub deadline_miss_pct: f64,
+    /// Ticks the plant started more than a period late.
+    pub plant_overruns: u64,
+    pub command_age_ticks_mean: f64,
+    pub command_age_ticks_max: f64,
+    /// Measurement published → every command received, for the ticks where all came in time.
+    pub loop_latency_us: Option<TickPercentiles>,
 }
 
 /// Tick-time percentiles, µs.

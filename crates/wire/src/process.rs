@@ -1,14 +1,32 @@
 //! The few process-level system calls the runtime needs, kept beside the lockstep block so that
 //! all of longwall's `unsafe` lives in this crate.
 
-/// Whether a process with this pid exists.
+/// Whether a process with this pid is alive: it exists and is not a zombie (an exited process
+/// whose parent has not reaped it yet, as the children of a killed `longwall run` are until
+/// init gets to them, still answers kill(pid, 0)).
 pub fn alive(pid: u32) -> bool {
     if pid == 0 {
         return false;
     }
     // SAFETY: kill with signal 0 only checks for existence and permission; it sends nothing.
     let r = unsafe { libc::kill(pid as libc::pid_t, 0) };
-    r == 0 || std::io::Error::last_os_error().raw_os_error() == Some(libc::EPERM)
+    let exists = r == 0 || std::io::Error::last_os_error().raw_os_error() == Some(libc::EPERM);
+    exists && !is_zombie(pid)
+}
+
+fn is_zombie(pid: u32) -> bool {
+    // /proc/<pid>/stat: "pid (comm) S ..."; comm may contain spaces or parentheses.
+    std::fs::read_to_string(format!("/proc/{pid}/stat"))
+        .ok()
+        .and_then(|stat| {
+            stat.rfind(')').and_then(|i| {
+                stat[i + 1..]
+                    .split_whitespace()
+                    .next()
+                    .map(|s| s == "Z" || s == "X")
+            })
+        })
+        .unwrap_or(false)
 }
 
 /// Send `signal` (e.g. `libc::SIGTERM`) to `pid`.
@@ -92,4 +110,24 @@ pub fn terminate_with_parent() -> std::io::Result<bool> {
     // The parent may have died before the prctl: then we were re-parented already.
     // SAFETY: getppid has no failure modes and no memory effects.
     Ok(unsafe { libc::getppid() } != 1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_unreaped_child_is_not_alive() {
+        let mut child = std::process::Command::new("true").spawn().expect("spawn");
+        let pid = child.id();
+        // Give it time to exit; it stays a zombie until we wait for it.
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
+        while !is_zombie(pid) && std::time::Instant::now() < deadline {
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        assert!(!alive(pid), "a zombie is not alive");
+        let _ = child.wait();
+        assert!(alive(std::process::id()));
+        assert!(!alive(0));
+    }
 }

@@ -131,6 +131,10 @@ pub struct RunArgs {
     /// Face name, the namespace of the run's iceoryx2 services (default: run<pid>).
     #[arg(long)]
     pub face: Option<String>,
+    /// `lockstep`: each tick waits for every live support (bit-identical to `sim`); `realtime`:
+    /// the plant steps on the wall clock and applies the newest command it holds.
+    #[arg(long, value_enum, default_value_t = crate::runtime::plant::Mode::Lockstep)]
+    pub mode: crate::runtime::plant::Mode,
     /// Fault injection: SIGKILL support ID at simulated time SECONDS (repeatable).
     #[arg(long, value_name = "ID@SECONDS")]
     pub kill: Vec<String>,

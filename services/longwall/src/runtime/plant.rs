@@ -39,6 +39,10 @@ pub struct PlantArgs {
     /// config's runtime.liveness_ms).
     #[arg(long)]
     pub liveness_ms: Option<u64>,
+    /// `lockstep` (default): every tick waits for every live support. `realtime`: ticks run on
+    /// the wall clock and the plant applies the newest command it holds.
+    #[arg(long, value_enum, default_value_t = Mode::Lockstep)]
+    pub mode: Mode,
     /// Stop (as on SIGTERM) when the parent process dies (set by `longwall run`).
     #[arg(long)]
     pub die_with_parent: bool,
@@ -48,8 +52,21 @@ pub struct PlantArgs {
 }
 
 /// Drain a command subscriber; return the command for `tick`, if it came.
-/// Why a command cannot be applied, if it cannot.
-fn command_problem(c: &wire::Command, tick: u64, fingerprint: u64, limit_v: f64) -> Option<String> {
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Mode {
+    Lockstep,
+    Realtime,
+}
+
+/// Why a command cannot be applied, if it cannot. In real time a late command (for an earlier
+/// tick) is still the newest the plant holds; in lockstep only this tick's counts.
+fn command_problem(
+    c: &wire::Command,
+    tick: u64,
+    fingerprint: u64,
+    limit_v: f64,
+    late_ok: bool,
+) -> Option<String> {
     if c.protocol != PROTOCOL_VERSION {
         Some(format!(
             "protocol {} (this plant speaks {PROTOCOL_VERSION})",
@@ -60,7 +77,7 @@ fn command_problem(c: &wire::Command, tick: u64, fingerprint: u64, limit_v: f64)
             "config fingerprint {:016x} is not this run's",
             c.fingerprint
         ))
-    } else if c.tick != tick {
+    } else if c.tick > tick || (c.tick < tick && !late_ok) {
         Some(format!("command for tick {} during tick {tick}", c.tick))
     } else if !c.command_v.is_finite() {
         Some(format!("non-finite command {}", c.command_v))
@@ -81,6 +98,7 @@ fn take_command(
     tick: u64,
     fingerprint: u64,
     limit_v: f64,
+    late_ok: bool,
     rejected: &mut u64,
 ) -> Result<(Option<wire::Command>, Option<String>)> {
     let mut found = None;
@@ -90,7 +108,7 @@ fn take_command(
         .map_err(|e| anyhow::anyhow!("receiving a command: {e:?}"))?
     {
         let c = *sample;
-        match command_problem(&c, tick, fingerprint, limit_v) {
+        match command_problem(&c, tick, fingerprint, limit_v, late_ok) {
             None => found = Some(c),
             Some(why) => {
                 *rejected += 1;
@@ -99,6 +117,19 @@ fn take_command(
         }
     }
     Ok((found, problem))
+}
+
+/// What a real-time run records besides the lockstep figures.
+#[derive(Debug, Default)]
+struct Realtime {
+    /// Measurement published → every command received, per tick that completed in time, µs.
+    loop_latency_us: Vec<f64>,
+    /// Support-ticks without a command computed for that tick.
+    deadline_misses: u64,
+    /// Age of each applied command, ticks.
+    command_age_ticks: Vec<f64>,
+    /// Ticks the plant itself started more than a period late.
+    overruns: u64,
 }
 
 pub fn run(args: &PlantArgs) -> Result<ExitCode> {
@@ -162,10 +193,24 @@ pub fn run(args: &PlantArgs) -> Result<ExitCode> {
         .nnoc
         .command_limit_v
         .max(config.controller.pi.command_limit_v);
+    let realtime = args.mode == Mode::Realtime;
+    let period = Duration::from_secs_f64(config.timing.dt_control_s);
+    let mut rt = Realtime::default();
+    let mut held: Vec<Option<wire::Command>> = vec![None; n];
     let loop_started = Instant::now();
     let mut tick_us: Vec<f64> = Vec::with_capacity(config.ticks().min(10_000_000) as usize);
     let mut tick_started = loop_started;
     while !engine.is_done() && !stop.load(Ordering::Relaxed) {
+        if realtime {
+            // Tick k starts at its wall-clock time; a plant that is late starts at once.
+            let due = loop_started + period * engine.tick() as u32;
+            let now = Instant::now();
+            if due > now {
+                std::thread::sleep(due - now);
+            } else if now - due > period {
+                rt.overruns += 1;
+            }
+        }
         let now = Instant::now();
         if engine.tick() > 0 {
             tick_us.push((now - tick_started).as_secs_f64() * 1e6);
@@ -192,6 +237,7 @@ pub fn run(args: &PlantArgs) -> Result<ExitCode> {
             .send()
             .map_err(|e| anyhow::anyhow!("publishing measurements: {e:?}"))?;
 
+        let published = Instant::now();
         waiting.clear();
         waiting.extend((0..n).filter(|&j| live[j]));
         let generation = block.begin_tick(waiting.len());
@@ -201,7 +247,18 @@ pub fn run(args: &PlantArgs) -> Result<ExitCode> {
         {
             trace.write_rows(rows)?;
         }
-        if let DoneOutcome::Missing(lost) =
+        if realtime {
+            // Wait for the commands at most until shortly before the next tick is due.
+            let next = loop_started + period * (k as u32 + 1);
+            let budget = next
+                .saturating_duration_since(Instant::now())
+                .saturating_sub(Duration::from_micros(50));
+            if block.wait_done_spinning(generation, &waiting, budget, spin) == DoneOutcome::AllDone
+            {
+                rt.loop_latency_us
+                    .push(published.elapsed().as_secs_f64() * 1e6);
+            }
+        } else if let DoneOutcome::Missing(lost) =
             block.wait_done_spinning(generation, &waiting, liveness, spin)
         {
             for j in lost {
@@ -214,13 +271,30 @@ pub fn run(args: &PlantArgs) -> Result<ExitCode> {
             }
         }
         for (j, out) in outputs.iter_mut().enumerate() {
-            let (command, problem) = take_command(
+            let (fresh, problem) = take_command(
                 &commands[j],
                 k,
                 fingerprint,
                 limit_v,
+                realtime,
                 &mut faults.rejected_commands,
             )?;
+            let command = if realtime {
+                // The newest command the plant holds; a support without one for this tick
+                // missed its deadline.
+                if fresh.as_ref().is_none_or(|c| c.tick < k) {
+                    rt.deadline_misses += 1;
+                }
+                if let Some(c) = fresh {
+                    held[j] = Some(c);
+                }
+                if let Some(c) = held[j] {
+                    rt.command_age_ticks.push((k - c.tick) as f64);
+                }
+                held[j]
+            } else {
+                fresh
+            };
             match (&problem, rejecting[j]) {
                 // Logged once per burst of rejections, not per tick.
                 (Some(why), false) => {
@@ -302,10 +376,30 @@ pub fn run(args: &PlantArgs) -> Result<ExitCode> {
     runtime.startup_s = Some(startup_s);
     tick_us.push(tick_started.elapsed().as_secs_f64() * 1e6);
     runtime.tick_us = scenario::summary::TickPercentiles::of(&mut tick_us);
+    if realtime {
+        let support_ticks = engine.tick() * n as u64;
+        runtime.realtime = Some(scenario::summary::RealtimeStats {
+            rate_hz: 1.0 / config.timing.dt_control_s,
+            deadline_misses: rt.deadline_misses,
+            deadline_miss_pct: if support_ticks > 0 {
+                100.0 * rt.deadline_misses as f64 / support_ticks as f64
+            } else {
+                0.0
+            },
+            plant_overruns: rt.overruns,
+            command_age_ticks_mean: if rt.command_age_ticks.is_empty() {
+                0.0
+            } else {
+                rt.command_age_ticks.iter().sum::<f64>() / rt.command_age_ticks.len() as f64
+            },
+            command_age_ticks_max: rt.command_age_ticks.iter().copied().fold(0.0, f64::max),
+            loop_latency_us: scenario::summary::TickPercentiles::of(&mut rt.loop_latency_us),
+        });
+    }
     let summary = rundir::summary(
         &config,
         &engine,
-        "lockstep",
+        if realtime { "realtime" } else { "lockstep" },
         complete,
         trace_sha256,
         runtime,
@@ -352,8 +446,17 @@ mod tests {
     }
 
     #[test]
+    fn in_real_time_a_late_command_is_still_the_newest() {
+        assert_eq!(command_problem(&command(4, 1.0), 5, 7, 10.0, true), None);
+        assert!(
+            command_problem(&command(6, 1.0), 5, 7, 10.0, true).is_some(),
+            "a command from the future"
+        );
+    }
+
+    #[test]
     fn bad_commands_are_named_and_good_ones_pass() {
-        assert_eq!(command_problem(&command(5, 1.0), 5, 7, 10.0), None);
+        assert_eq!(command_problem(&command(5, 1.0), 5, 7, 10.0, false), None);
         for (c, needle) in [
             (command(5, f64::NAN), "non-finite"),
             (command(5, f64::INFINITY), "non-finite"),
@@ -374,7 +477,7 @@ mod tests {
                 "protocol",
             ),
         ] {
-            let why = command_problem(&c, 5, 7, 10.0).expect("rejected");
+            let why = command_problem(&c, 5, 7, 10.0, false).expect("rejected");
             assert!(why.contains(needle), "{why}");
         }
     }

@@ -239,6 +239,12 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
             "--out".as_ref(),
             dir.as_os_str(),
             "--die-with-parent".as_ref(),
+            "--mode".as_ref(),
+            match args.mode {
+                super::plant::Mode::Lockstep => "lockstep",
+                super::plant::Mode::Realtime => "realtime",
+            }
+            .as_ref(),
         ])
         .stdin(Stdio::null())
         .stdout(Stdio::null())
