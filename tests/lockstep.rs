@@ -966,3 +966,45 @@ fn deploy_files_are_in_sync_and_valid() {
     );
     let _ = std::fs::remove_dir_all(units);
 }
+
+/// `longwall bench realtime` runs a short real-time face and reports its figures.
+#[test]
+fn realtime_bench_writes_its_report() {
+    let face = face_name("rtbench");
+    let dir = scratch(&face);
+    let (pid, report) = run_bench(
+        &[
+            "realtime",
+            "--supports",
+            "2",
+            "--rate",
+            "200",
+            "--seconds",
+            "0.5",
+        ],
+        &dir,
+    );
+    assert_eq!(report["bench"], "realtime");
+    let r = &report["results"][0];
+    for key in [
+        "transport",
+        "supports",
+        "samples",
+        "p50_us",
+        "p99_us",
+        "p999_us",
+        "max_us",
+        "ticks_per_s",
+        "deadline_miss_pct",
+    ] {
+        assert!(r.get(key).is_some(), "result lacks `{key}`: {r}");
+    }
+    assert_eq!(r["supports"], 2);
+    let miss = r["deadline_miss_pct"].as_f64().expect("pct");
+    assert!((0.0..=100.0).contains(&miss), "{r}");
+    let summary = summary(&dir.join("run"));
+    assert_eq!(summary["mode"], "realtime");
+    assert_eq!(summary["ticks"], 100, "0.5 s at 200 Hz");
+    assert_clean(&format!("rt{pid}"));
+    let _ = std::fs::remove_dir_all(dir);
+}

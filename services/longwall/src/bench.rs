@@ -18,6 +18,8 @@ use crate::rundir;
 pub enum BenchCommand {
     /// The lockstep loop with N support processes against the in-process engine.
     Lockstep(LockstepArgs),
+    /// A face in real-time mode: deadline misses, command age and loop latency.
+    Realtime(RealtimeArgs),
     /// One exchange plant → support → plant: the project's wire against a Unix socket.
     Latency(crate::bench_latency::LatencyArgs),
     /// The far side of `bench latency` (started by it).
@@ -36,6 +38,140 @@ pub struct LockstepArgs {
     /// Output directory (default: a new directory under runs/).
     #[arg(long)]
     pub out: Option<PathBuf>,
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct RealtimeArgs {
+    /// Supports of the face.
+    #[arg(long, default_value_t = 50)]
+    pub supports: usize,
+    /// Control rate, Hz (the plant ticks on the wall clock at this rate).
+    #[arg(long, default_value_t = 1000.0)]
+    pub rate: f64,
+    /// Wall time to run, s.
+    #[arg(long, default_value_t = 10.0)]
+    pub seconds: f64,
+    /// Output directory (default: a new directory under runs/).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+#[derive(Debug, Serialize)]
+struct RealtimeCase {
+    transport: &'static str,
+    supports: usize,
+    rate_hz: f64,
+    /// Loop latency (measurement published → every command received) samples and percentiles.
+    samples: u64,
+    p50_us: f64,
+    p99_us: f64,
+    p999_us: f64,
+    max_us: f64,
+    ticks_per_s: f64,
+    deadline_miss_pct: f64,
+    command_age_ticks_mean: f64,
+    command_age_ticks_max: f64,
+    plant_overruns: u64,
+}
+
+fn realtime(args: &RealtimeArgs) -> Result<ExitCode> {
+    if !(args.rate.is_finite() && args.rate >= 10.0 && args.rate <= 20_000.0) {
+        bail!("--rate {}: expected 10..=20000 Hz", args.rate);
+    }
+    if !(args.seconds.is_finite() && args.seconds > 0.0) {
+        bail!("--seconds must be positive");
+    }
+    let dir = rundir::prepare(args.out.as_deref(), "bench-realtime")?;
+    let run_dir = dir.join("run");
+    // A config of the face preset at this rate and length, written for `run` to load.
+    let mut config = scenario::presets::face();
+    config.face.supports = args.supports;
+    config.timing.dt_control_s = 1.0 / args.rate;
+    config.timing.duration_s = args.seconds;
+    config.record.every = 1_000_000;
+    let config = config.validate()?;
+    std::fs::create_dir_all(&run_dir)?;
+    let config_path = dir.join("realtime.toml");
+    rundir::write_text(&dir, "realtime.toml", &config.to_toml())?;
+    let face = format!("rt{}", std::process::id());
+    let argv: Vec<String> = [
+        "longwall",
+        "run",
+        "--quiet",
+        "--mode",
+        "realtime",
+        "--face",
+        &face,
+        "--out",
+        &run_dir.display().to_string(),
+        &config_path.display().to_string(),
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let Cli {
+        command: Command::Run(run_args),
+        ..
+    } = Cli::try_parse_from(&argv)?
+    else {
+        bail!("internal: not a run command")
+    };
+    crate::runtime::supervisor::run(&run_args)?;
+    let s: scenario::Summary =
+        serde_json::from_str(&std::fs::read_to_string(run_dir.join("summary.json"))?)?;
+    let rt = s
+        .runtime
+        .realtime
+        .context("the plant recorded no real-time figures")?;
+    let lat = rt.loop_latency_us.unwrap_or_default();
+    let case = RealtimeCase {
+        transport: "iceoryx2",
+        supports: args.supports,
+        rate_hz: rt.rate_hz,
+        samples: lat.samples,
+        p50_us: lat.p50_us,
+        p99_us: lat.p99_us,
+        p999_us: lat.p999_us,
+        max_us: lat.max_us,
+        ticks_per_s: s.runtime.ticks_per_s,
+        deadline_miss_pct: rt.deadline_miss_pct,
+        command_age_ticks_mean: rt.command_age_ticks_mean,
+        command_age_ticks_max: rt.command_age_ticks_max,
+        plant_overruns: rt.plant_overruns,
+    };
+    println!(
+        "{} supports at {:.0} Hz: {:.0} ticks/s, deadline misses {:.3} % of support-ticks, loop latency p50 {:.0} / p99 {:.0} / max {:.0} us, command age mean {:.3} max {:.0} ticks, plant overruns {}",
+        case.supports,
+        case.rate_hz,
+        case.ticks_per_s,
+        case.deadline_miss_pct,
+        case.p50_us,
+        case.p99_us,
+        case.max_us,
+        case.command_age_ticks_mean,
+        case.command_age_ticks_max,
+        case.plant_overruns
+    );
+    #[derive(Serialize)]
+    struct Report {
+        bench: &'static str,
+        command: String,
+        machine: Machine,
+        results: Vec<RealtimeCase>,
+    }
+    let report = Report {
+        bench: "realtime",
+        command: std::env::args().collect::<Vec<_>>().join(" "),
+        machine: machine(),
+        results: vec![case],
+    };
+    rundir::write_text(
+        &dir,
+        "bench.json",
+        &(serde_json::to_string_pretty(&report)? + "\n"),
+    )?;
+    println!("bench directory: {}", dir.display());
+    Ok(ExitCode::SUCCESS)
 }
 
 #[derive(Debug, Serialize)]
@@ -184,6 +320,7 @@ pub fn run(command: &BenchCommand) -> Result<ExitCode> {
     let args = match command {
         BenchCommand::Lockstep(args) => args,
         BenchCommand::Latency(args) => return crate::bench_latency::run(args),
+        BenchCommand::Realtime(args) => return realtime(args),
         BenchCommand::LatencyPeer(args) => return crate::bench_latency::peer(args),
     };
     if args.supports.is_empty() || args.supports.contains(&0) {
