@@ -135,6 +135,21 @@ fn start_face(
     run
 }
 
+/// The pids (and command lines) of the live processes of a face, empty when there are none.
+fn face_processes(face: &str) -> String {
+    // `--` ends pgrep's options: the pattern itself starts with dashes.
+    let out = Command::new("pgrep")
+        .args(["-a", "-f", "--", &format!("--face {face} ")])
+        .output()
+        .expect("pgrep");
+    assert!(
+        matches!(out.status.code(), Some(0 | 1)),
+        "pgrep failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).trim().to_owned()
+}
+
 /// SIGKILL the one process whose command line matches `pattern`.
 fn sigkill_matching(pattern: &str) {
     let pgrep = Command::new("pgrep")
@@ -666,15 +681,8 @@ fn a_killed_plant_ends_the_run_cleanly() {
         stderr.contains("plant"),
         "the error must say what happened: {stderr}"
     );
-    let orphans = Command::new("pgrep")
-        .args(["-f", &format!("--face {face} ")])
-        .output()
-        .expect("pgrep");
-    assert!(
-        String::from_utf8_lossy(&orphans.stdout).trim().is_empty(),
-        "orphan processes: {}",
-        String::from_utf8_lossy(&orphans.stdout)
-    );
+    let orphans = face_processes(&face);
+    assert!(orphans.is_empty(), "orphan processes: {orphans}");
     assert_clean(&face);
     let _ = std::fs::remove_dir_all(dir);
 }
@@ -804,13 +812,7 @@ fn children_of_a_killed_supervisor_do_not_live_on() {
     wait_until(
         Duration::from_secs(20),
         "the face's processes to exit",
-        || {
-            let out = Command::new("pgrep")
-                .args(["-f", &format!("--face {face} ")])
-                .output()
-                .expect("pgrep");
-            String::from_utf8_lossy(&out.stdout).trim().is_empty()
-        },
+        || face_processes(&face).is_empty(),
     );
     wire_cleanup(&face);
     assert_clean(&face);
