@@ -28,6 +28,12 @@ pub enum Command {
     /// Benchmarks of the runtime.
     #[command(subcommand)]
     Bench(crate::bench::BenchCommand),
+    /// Write report.html and SVG plots into a run directory; several directories are compared.
+    Report {
+        /// Run directories (the report goes into the first).
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+    },
     /// Print a preset's complete config (TOML): a starting point for a config file.
     Preset {
         /// paper-sine, paper-rig or face.
@@ -147,6 +153,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Run(args) => crate::runtime::supervisor::run(&args),
         Command::Bench(command) => crate::bench::run(&command),
+        Command::Report { dirs } => crate::report::run(&dirs),
         Command::Preset { name } => {
             let config = presets::by_name(&name).with_context(|| {
                 format!(

@@ -6,6 +6,7 @@ pub mod bench;
 pub mod bench_latency;
 pub mod cli;
 pub mod paper;
+pub mod report;
 pub mod rundir;
 pub mod runtime;
 pub mod sim;

@@ -352,3 +352,91 @@ fn ctrl_c_stops_cleanly_and_marks_the_run_incomplete() {
     assert!(ticks > 0 && ticks < 100_000_000, "ticks {ticks}");
     let _ = std::fs::remove_dir_all(root);
 }
+
+#[test]
+fn report_writes_a_self_contained_page_and_its_plots() {
+    let root = scratch("report");
+    let (rig, face) = (root.join("rig"), root.join("face"));
+    run_ok(&[
+        "sim",
+        "--preset",
+        "paper-rig",
+        "--quiet",
+        "--out",
+        rig.to_str().expect("utf8"),
+    ]);
+    run_ok(&[
+        "sim",
+        "--preset",
+        "face",
+        "--supports",
+        "8",
+        "--duration",
+        "6",
+        "--quiet",
+        "--out",
+        face.to_str().expect("utf8"),
+    ]);
+    run_ok(&["report", rig.to_str().expect("utf8")]);
+    run_ok(&[
+        "report",
+        face.to_str().expect("utf8"),
+        rig.to_str().expect("utf8"),
+    ]);
+    for (dir, files) in [
+        (
+            &rig,
+            &[
+                "tracking.svg",
+                "error.svg",
+                "velocity.svg",
+                "acceleration.svg",
+                "phi.svg",
+                "heat_error.svg",
+                "heat_gap.svg",
+                "heat_force.svg",
+            ][..],
+        ),
+        (
+            &face,
+            &[
+                "tracking.svg",
+                "error.svg",
+                "heat_error.svg",
+                "heat_gap.svg",
+                "heat_force.svg",
+                "compare_error.svg",
+            ][..],
+        ),
+    ] {
+        let html = std::fs::read_to_string(dir.join("report.html")).expect("report.html");
+        assert!(
+            !html.contains("<script") && !html.contains("http://") && !html.contains("https://"),
+            "the page must open without a network"
+        );
+        assert!(
+            html.contains("Ae mm") && html.contains("<td>0</td>"),
+            "the error table"
+        );
+        for f in files {
+            let svg = std::fs::read_to_string(dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+            assert!(
+                svg.starts_with("<svg")
+                    && (svg.contains("<polyline") || svg.matches("<rect").count() > 50),
+                "{f} is not a drawn plot"
+            );
+            assert!(
+                html.contains(&format!("src=\"{f}\"")),
+                "report.html does not show {f}"
+            );
+        }
+    }
+    let compared = std::fs::read_to_string(face.join("report.html")).expect("report.html");
+    assert!(
+        compared.contains(&rig.display().to_string()),
+        "the compared run is in the table"
+    );
+    let err = run_err(&["report", root.join("nothing").to_str().expect("utf8")]);
+    assert!(err.contains("summary.json"), "{err}");
+    let _ = std::fs::remove_dir_all(root);
+}
