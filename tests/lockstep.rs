@@ -393,7 +393,7 @@ fn lockstep_bench_writes_its_report() {
             && report["machine"]["load1"].is_number()
     );
     let results = report["results"].as_array().expect("results");
-    assert_eq!(results.len(), 4, "engine and iceoryx2 for N = 1 and 3");
+    assert_eq!(results.len(), 6, "engine, iceoryx2 and uds for N = 1 and 3");
     for r in results {
         for key in [
             "transport",
@@ -421,6 +421,12 @@ fn lockstep_bench_writes_its_report() {
         2
     );
     assert!(dir.join("bench.csv").exists());
+    assert_eq!(
+        results.iter().filter(|r| r["transport"] == "uds").count(),
+        2
+    );
+    let plot = std::fs::read_to_string(dir.join("rate_vs_n.svg")).expect("rate-vs-N plot");
+    assert!(plot.contains("<polyline"), "the plot has lines");
     for n in [1, 3] {
         assert_clean(&format!("bench{bench_pid}-{n}"));
     }
@@ -786,6 +792,8 @@ fn latency_bench_writes_its_report() {
             }
         }
     }
+    let plot = std::fs::read_to_string(dir.join("latency_histogram.svg")).expect("histogram");
+    assert!(plot.contains("<polyline"), "the histogram has lines");
     let raw = std::fs::read_to_string(dir.join("bench.csv")).expect("bench.csv");
     assert!(raw.lines().count() > 4000, "raw samples of both transports");
     assert_clean(&format!("latency{bench_pid}"));

@@ -25,6 +25,9 @@ pub enum BenchCommand {
     /// The far side of `bench latency` (started by it).
     #[command(hide = true)]
     LatencyPeer(crate::bench_latency::PeerArgs),
+    /// A support behind a Unix socket for the lockstep baseline (started by `bench lockstep`).
+    #[command(hide = true)]
+    LockstepUdsPeer(crate::bench_uds::UdsPeerArgs),
 }
 
 #[derive(Debug, Clone, Args)]
@@ -280,6 +283,33 @@ fn engine_case(n: usize, ticks: u64) -> Result<Case> {
     ))
 }
 
+fn uds_case(n: usize, ticks: u64, dir: &std::path::Path) -> Result<Case> {
+    let mut argv = vec!["longwall".to_owned(), "sim".to_owned()];
+    argv.extend(scenario_args(n, ticks));
+    let Cli {
+        command: Command::Sim(args),
+        ..
+    } = Cli::try_parse_from(&argv)?
+    else {
+        bail!("internal: not a sim command")
+    };
+    let mut config = crate::cli::resolve_config(&args.scenario)?.into_inner();
+    // One message each way per support-tick: no neighbour estimates over the sockets.
+    config.cooperation.beta = 0.0;
+    config.cooperation.gamma = 0.0;
+    let config = config.validate()?;
+    let path = dir.join(format!("uds-{n}.toml"));
+    rundir::write_text(dir, &format!("uds-{n}.toml"), &config.to_toml())?;
+    let (ticks_per_s, p) = crate::bench_uds::lockstep(config, &path)?;
+    Ok(case(
+        "uds",
+        n,
+        ticks_per_s,
+        1e6 / (ticks_per_s * n as f64),
+        p,
+    ))
+}
+
 fn lockstep_case(n: usize, ticks: u64, dir: &std::path::Path) -> Result<Case> {
     let run_dir = dir.join(format!("lockstep-{n}"));
     let face = format!("bench{}-{n}", std::process::id());
@@ -322,6 +352,7 @@ pub fn run(command: &BenchCommand) -> Result<ExitCode> {
         BenchCommand::Latency(args) => return crate::bench_latency::run(args),
         BenchCommand::Realtime(args) => return realtime(args),
         BenchCommand::LatencyPeer(args) => return crate::bench_latency::peer(args),
+        BenchCommand::LockstepUdsPeer(args) => return crate::bench_uds::peer(args),
     };
     if args.supports.is_empty() || args.supports.contains(&0) {
         bail!("--supports needs face sizes >= 1");
@@ -336,6 +367,7 @@ pub fn run(command: &BenchCommand) -> Result<ExitCode> {
         for c in [
             engine_case(n, args.ticks)?,
             lockstep_case(n, args.ticks, &dir)?,
+            uds_case(n, args.ticks, &dir)?,
         ] {
             println!(
                 "{:>8} {:>10} {:>14.0} {:>12.1} {:>12.1} {:>12.1} {:>14.2}",
@@ -349,7 +381,7 @@ pub fn run(command: &BenchCommand) -> Result<ExitCode> {
             );
             results.push(c);
         }
-        let (e, l) = (&results[results.len() - 2], &results[results.len() - 1]);
+        let (e, l) = (&results[results.len() - 3], &results[results.len() - 2]);
         println!(
             "{:>8} overhead of the processes: {:.2} us per support-tick",
             n,
@@ -385,6 +417,30 @@ pub fn run(command: &BenchCommand) -> Result<ExitCode> {
         ));
     }
     rundir::write_text(&dir, "bench.csv", &csv)?;
-    println!("bench directory: {}", dir.display());
+    let series: Vec<crate::report::Series> = ["engine", "iceoryx2", "uds"]
+        .iter()
+        .map(|t| {
+            (
+                (*t).to_owned(),
+                report
+                    .results
+                    .iter()
+                    .filter(|c| c.transport == *t)
+                    .map(|c| (c.supports as f64, c.ticks_per_s))
+                    .collect(),
+            )
+        })
+        .collect();
+    crate::report::chart(
+        &dir.join("rate_vs_n.svg"),
+        "lockstep: ticks per second against face size",
+        "supports N",
+        "ticks/s",
+        &series,
+    )?;
+    println!(
+        "bench directory: {} (bench.json, bench.csv, rate_vs_n.svg)",
+        dir.display()
+    );
     Ok(ExitCode::SUCCESS)
 }

@@ -350,6 +350,40 @@ pub fn run(args: &LatencyArgs) -> Result<ExitCode> {
         }
     }
     rundir::write_text(&dir, "bench.csv", &csv)?;
+    // Round-trip histograms on a log scale of µs: the share of samples per bin.
+    let histogram_of = |raw: &[u64]| -> Vec<(f64, f64)> {
+        let bins = 60;
+        let (lo, hi) = (0.5f64.ln(), 10_000.0f64.ln());
+        let mut counts = vec![0u64; bins];
+        for &ns in raw {
+            let us = (ns as f64 / 1e3).max(0.5);
+            let b =
+                (((us.ln() - lo) / (hi - lo)) * bins as f64).clamp(0.0, bins as f64 - 1.0) as usize;
+            counts[b] += 1;
+        }
+        counts
+            .iter()
+            .enumerate()
+            .map(|(b, &c)| {
+                (
+                    (lo + (b as f64 + 0.5) * (hi - lo) / bins as f64)
+                        .exp()
+                        .log10(),
+                    100.0 * c as f64 / raw.len().max(1) as f64,
+                )
+            })
+            .collect()
+    };
+    crate::report::chart(
+        &dir.join("latency_histogram.svg"),
+        "round trip: share of samples per bin",
+        "log10(round trip / µs)",
+        "% of samples",
+        &[
+            ("iceoryx2".to_owned(), histogram_of(&ice_raw)),
+            ("uds".to_owned(), histogram_of(&uds_raw)),
+        ],
+    )?;
     println!("bench directory: {}", dir.display());
     Ok(ExitCode::SUCCESS)
 }

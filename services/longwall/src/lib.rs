@@ -4,6 +4,7 @@
 
 pub mod bench;
 pub mod bench_latency;
+pub mod bench_uds;
 pub mod cli;
 pub mod paper;
 pub mod report;

@@ -102,10 +102,21 @@ const COLOURS: [RGBColor; 6] = [
     RGBColor(140, 86, 75),
 ];
 
-type Series<'a> = (String, Vec<(f64, f64)>);
+pub(crate) type Series = (String, Vec<(f64, f64)>);
 
-/// A line chart of several series to an SVG file.
+/// A line chart of several series over time to an SVG file.
 fn line_chart(path: &Path, title: &str, y_label: &str, series: &[Series]) -> Result<()> {
+    chart(path, title, "t (s)", y_label, series)
+}
+
+/// A line chart of several (x, y) series to an SVG file.
+pub(crate) fn chart(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+) -> Result<()> {
     let points = series.iter().flat_map(|(_, p)| p.iter());
     let (mut x0, mut x1, mut y0, mut y1) = (
         f64::INFINITY,
@@ -140,7 +151,7 @@ fn line_chart(path: &Path, title: &str, y_label: &str, series: &[Series]) -> Res
         .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))?;
     chart
         .configure_mesh()
-        .x_desc("t (s)")
+        .x_desc(x_label)
         .y_desc(y_label)
         .draw()?;
     for (i, (name, pts)) in series.iter().enumerate() {
