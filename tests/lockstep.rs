@@ -1012,6 +1012,19 @@ fn realtime_bench_writes_its_report() {
     assert_eq!(r["supports"], 2);
     let miss = r["deadline_miss_pct"].as_f64().expect("pct");
     assert!((0.0..=100.0).contains(&miss), "{r}");
+    assert!(
+        std::fs::read_to_string(dir.join("bench.csv"))
+            .expect("bench.csv")
+            .lines()
+            .count()
+            > 10,
+        "raw loop latencies"
+    );
+    assert!(
+        std::fs::read_to_string(dir.join("latency_histogram.svg"))
+            .expect("histogram")
+            .contains("<polyline")
+    );
     let summary = summary(&dir.join("run"));
     assert_eq!(summary["mode"], "realtime");
     assert_eq!(summary["ticks"], 100, "0.5 s at 200 Hz");

@@ -126,6 +126,35 @@ fn realtime(args: &RealtimeArgs) -> Result<ExitCode> {
         .runtime
         .realtime
         .context("the plant recorded no real-time figures")?;
+    let latency = raw_column(&run_dir.join("loop_latency.csv"))?;
+    let mut csv = String::from("sample,loop_latency_us\n");
+    for (i, us) in latency.iter().enumerate() {
+        csv.push_str(&format!("{i},{us}\n"));
+    }
+    rundir::write_text(&dir, "bench.csv", &csv)?;
+    let bins = 50;
+    let top = latency.iter().copied().fold(1.0, f64::max);
+    let mut counts = vec![0u64; bins];
+    for &us in &latency {
+        counts[((us / top * bins as f64) as usize).min(bins - 1)] += 1;
+    }
+    let histogram: Vec<(f64, f64)> = counts
+        .iter()
+        .enumerate()
+        .map(|(b, &c)| {
+            (
+                (b as f64 + 0.5) * top / bins as f64,
+                100.0 * c as f64 / latency.len().max(1) as f64,
+            )
+        })
+        .collect();
+    crate::report::chart(
+        &dir.join("latency_histogram.svg"),
+        "real time: loop latency (measurement out → all commands in)",
+        "µs",
+        "% of ticks",
+        &[("iceoryx2".to_owned(), histogram)],
+    )?;
     let lat = rt.loop_latency_us.unwrap_or_default();
     let case = RealtimeCase {
         transport: "iceoryx2",
@@ -253,7 +282,7 @@ fn scenario_args(n: usize, ticks: u64) -> Vec<String> {
     .collect()
 }
 
-fn engine_case(n: usize, ticks: u64) -> Result<Case> {
+fn engine_case(n: usize, ticks: u64) -> Result<(Case, Vec<f64>)> {
     let mut argv = vec!["longwall".to_owned(), "sim".to_owned()];
     argv.extend(scenario_args(n, ticks));
     let Cli {
@@ -273,17 +302,21 @@ fn engine_case(n: usize, ticks: u64) -> Result<Case> {
         samples.push(t.elapsed().as_secs_f64() * 1e6);
     }
     let wall = started.elapsed().as_secs_f64();
+    let raw = samples.clone();
     let p = TickPercentiles::of(&mut samples).context("no ticks")?;
-    Ok(case(
-        "engine",
-        n,
-        engine.tick() as f64 / wall,
-        wall * 1e6 / (engine.tick() as f64 * n as f64),
-        p,
+    Ok((
+        case(
+            "engine",
+            n,
+            engine.tick() as f64 / wall,
+            wall * 1e6 / (engine.tick() as f64 * n as f64),
+            p,
+        ),
+        raw,
     ))
 }
 
-fn uds_case(n: usize, ticks: u64, dir: &std::path::Path) -> Result<Case> {
+fn uds_case(n: usize, ticks: u64, dir: &std::path::Path) -> Result<(Case, Vec<f64>)> {
     let mut argv = vec!["longwall".to_owned(), "sim".to_owned()];
     argv.extend(scenario_args(n, ticks));
     let Cli {
@@ -300,17 +333,29 @@ fn uds_case(n: usize, ticks: u64, dir: &std::path::Path) -> Result<Case> {
     let config = config.validate()?;
     let path = dir.join(format!("uds-{n}.toml"));
     rundir::write_text(dir, &format!("uds-{n}.toml"), &config.to_toml())?;
-    let (ticks_per_s, p) = crate::bench_uds::lockstep(config, &path)?;
-    Ok(case(
-        "uds",
-        n,
-        ticks_per_s,
-        1e6 / (ticks_per_s * n as f64),
-        p,
+    let (ticks_per_s, p, raw) = crate::bench_uds::lockstep(config, &path)?;
+    Ok((
+        case("uds", n, ticks_per_s, 1e6 / (ticks_per_s * n as f64), p),
+        raw,
     ))
 }
 
-fn lockstep_case(n: usize, ticks: u64, dir: &std::path::Path) -> Result<Case> {
+/// Raw samples the plant wrote (`tick_times.csv`, `loop_latency.csv`): the second column.
+fn raw_column(path: &std::path::Path) -> Result<Vec<f64>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            l.split(',')
+                .nth(1)
+                .and_then(|x| x.parse().ok())
+                .with_context(|| format!("{}: bad line `{l}`", path.display()))
+        })
+        .collect()
+}
+
+fn lockstep_case(n: usize, ticks: u64, dir: &std::path::Path) -> Result<(Case, Vec<f64>)> {
     let run_dir = dir.join(format!("lockstep-{n}"));
     let face = format!("bench{}-{n}", std::process::id());
     let mut argv: Vec<String> = vec![
@@ -337,12 +382,16 @@ fn lockstep_case(n: usize, ticks: u64, dir: &std::path::Path) -> Result<Case> {
         .runtime
         .tick_us
         .context("the plant recorded no tick times")?;
-    Ok(case(
-        "iceoryx2",
-        n,
-        s.runtime.ticks_per_s,
-        s.runtime.support_tick_us,
-        p,
+    let raw = raw_column(&run_dir.join("tick_times.csv"))?;
+    Ok((
+        case(
+            "iceoryx2",
+            n,
+            s.runtime.ticks_per_s,
+            s.runtime.support_tick_us,
+            p,
+        ),
+        raw,
     ))
 }
 
@@ -359,16 +408,21 @@ pub fn run(command: &BenchCommand) -> Result<ExitCode> {
     }
     let dir = rundir::prepare(args.out.as_deref(), "bench-lockstep")?;
     let mut results = Vec::new();
+    // Raw samples: the wall time of every tick of every case.
+    let mut raw_csv = String::from("transport,supports,tick,tick_us\n");
     println!(
         "{:>8} {:>10} {:>14} {:>12} {:>12} {:>12} {:>14}",
         "supports", "transport", "ticks/s", "p50 us", "p99 us", "max us", "us/support-tick"
     );
     for &n in &args.supports {
-        for c in [
+        for (c, samples) in [
             engine_case(n, args.ticks)?,
             lockstep_case(n, args.ticks, &dir)?,
             uds_case(n, args.ticks, &dir)?,
         ] {
+            for (tick, us) in samples.iter().enumerate() {
+                raw_csv.push_str(&format!("{},{},{tick},{us}\n", c.transport, c.supports));
+            }
             println!(
                 "{:>8} {:>10} {:>14.0} {:>12.1} {:>12.1} {:>12.1} {:>14.2}",
                 c.supports,
@@ -399,24 +453,7 @@ pub fn run(command: &BenchCommand) -> Result<ExitCode> {
         "bench.json",
         &(serde_json::to_string_pretty(&report)? + "\n"),
     )?;
-    let mut csv = String::from(
-        "transport,supports,samples,p50_us,p99_us,p999_us,max_us,ticks_per_s,support_tick_us\n",
-    );
-    for c in &report.results {
-        csv.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{}\n",
-            c.transport,
-            c.supports,
-            c.samples,
-            c.p50_us,
-            c.p99_us,
-            c.p999_us,
-            c.max_us,
-            c.ticks_per_s,
-            c.support_tick_us
-        ));
-    }
-    rundir::write_text(&dir, "bench.csv", &csv)?;
+    rundir::write_text(&dir, "bench.csv", &raw_csv)?;
     let series: Vec<crate::report::Series> = ["engine", "iceoryx2", "uds"]
         .iter()
         .map(|t| {

@@ -72,7 +72,7 @@ pub fn peer(args: &UdsPeerArgs) -> Result<ExitCode> {
 pub fn lockstep(
     config: scenario::ValidConfig,
     config_path: &std::path::Path,
-) -> Result<(f64, TickPercentiles)> {
+) -> Result<(f64, TickPercentiles, Vec<f64>)> {
     let n = config.face.supports;
     let socket =
         std::env::temp_dir().join(format!("longwall-uds-lockstep-{}.sock", std::process::id()));
@@ -147,6 +147,7 @@ pub fn lockstep(
     for mut c in children {
         let _ = c.wait();
     }
+    let raw = samples.clone();
     let p = TickPercentiles::of(&mut samples).context("no ticks")?;
-    Ok((engine.tick() as f64 / wall, p))
+    Ok((engine.tick() as f64 / wall, p, raw))
 }

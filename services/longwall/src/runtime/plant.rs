@@ -2,6 +2,7 @@
 //! measurements, wakes the supports through the lockstep block, collects their commands and
 //! integrates. It writes trace.csv and summary.json like `sim`, with mode `lockstep`.
 
+use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::Ordering;
@@ -375,6 +376,22 @@ pub fn run(args: &PlantArgs) -> Result<ExitCode> {
     let mut runtime = Runtime::measured(wall_s, engine.tick(), config.timing.dt_control_s, n);
     runtime.startup_s = Some(startup_s);
     tick_us.push(tick_started.elapsed().as_secs_f64() * 1e6);
+    // The raw samples for benchmarks: wall time of every tick, and in real time the loop latency.
+    let raw = |name: &str, header: &str, xs: &[f64]| {
+        let mut text = format!("{header}\n");
+        for (i, x) in xs.iter().enumerate() {
+            let _ = writeln!(text, "{i},{x}");
+        }
+        rundir::write_text(&args.out, name, &text)
+    };
+    raw("tick_times.csv", "tick,tick_us", &tick_us)?;
+    if realtime {
+        raw(
+            "loop_latency.csv",
+            "sample,loop_latency_us",
+            &rt.loop_latency_us,
+        )?;
+    }
     runtime.tick_us = scenario::summary::TickPercentiles::of(&mut tick_us);
     if realtime {
         let support_ticks = engine.tick() * n as u64;
