@@ -336,3 +336,19 @@ mod tests {
         assert_eq!(f.command(3), "longwall/f/support/3/command");
     }
 }
+
+#[cfg(test)]
+mod deploy_config {
+    use iceoryx2::prelude::*;
+
+    /// deploy/iceoryx2.toml is a valid iceoryx2 config with the face-sized limits it promises.
+    #[test]
+    fn deploy_iceoryx2_config_loads() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../deploy/iceoryx2.toml");
+        let file = FilePath::new(path.as_bytes()).expect("path");
+        let config = iceoryx2::config::Config::from_file(&file)
+            .expect("deploy/iceoryx2.toml is an iceoryx2 config");
+        assert!(config.defaults.publish_subscribe.max_subscribers >= 1024 + super::MONITOR_SLOTS);
+        assert!(config.defaults.publish_subscribe.max_nodes > 1024 + super::MONITOR_SLOTS);
+    }
+}
