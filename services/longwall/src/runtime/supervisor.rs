@@ -2,7 +2,7 @@
 //! completion or Ctrl-C (SIGTERM, then SIGKILL after a grace period), reap every child, remove
 //! what dead processes left in shared memory, and complete the run directory.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Child, Command, ExitCode, Stdio};
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
@@ -432,9 +432,4 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
         bail!("the plant failed: {plant_status}");
     }
     Ok(ExitCode::SUCCESS)
-}
-
-/// The run directory of a finished run (for tests and tools).
-pub fn summary_path(dir: &Path) -> PathBuf {
-    dir.join("summary.json")
 }
