@@ -195,6 +195,13 @@ pub fn run(args: &PlantArgs) -> Result<ExitCode> {
         .command_limit_v
         .max(config.controller.pi.command_limit_v);
     let realtime = args.mode == Mode::Realtime;
+    if realtime {
+        // On the wall clock the plant must start each tick on time, whatever the supports do.
+        match wire::process::set_fifo_scheduling(10) {
+            Ok(()) => tracing::info!("real time: plant under SCHED_FIFO"),
+            Err(e) => tracing::warn!("real time: SCHED_FIFO refused ({e}); ticks may start late under load"),
+        }
+    }
     let period = Duration::from_secs_f64(config.timing.dt_control_s);
     let mut rt = Realtime::default();
     let mut held: Vec<Option<wire::Command>> = vec![None; n];
