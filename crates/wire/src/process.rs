@@ -112,6 +112,20 @@ pub fn terminate_with_parent() -> std::io::Result<bool> {
     Ok(unsafe { libc::getppid() } != 1)
 }
 
+/// Put this process under SCHED_FIFO at `priority` (1..=99): the real-time plant then runs the
+/// moment its tick is due, ahead of every support. Needs CAP_SYS_NICE (or root).
+pub fn set_fifo_scheduling(priority: i32) -> std::io::Result<()> {
+    let param = libc::sched_param {
+        sched_priority: priority,
+    };
+    // SAFETY: sched_setscheduler on this process (pid 0) with a valid sched_param.
+    if unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) } == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -130,12 +144,4 @@ mod tests {
         assert!(alive(std::process::id()));
         assert!(!alive(0));
     }
-}
-
-/// Put this process under SCHED_FIFO at `priority` (1..=99): the real-time plant then runs the
-/// moment its tick is due, ahead of every support. Needs CAP_SYS_NICE (or root).
-pub fn set_fifo_scheduling(priority: i32) -> std::io::Result<()> {
-    let param = libc::sched_param { sched_priority: priority };
-    // SAFETY: sched_setscheduler on this process (pid 0) with a valid sched_param.
-    if unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) } == 0 { Ok(()) } else { Err(std::io::Error::last_os_error()) }
 }

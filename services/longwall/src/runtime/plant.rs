@@ -199,7 +199,9 @@ pub fn run(args: &PlantArgs) -> Result<ExitCode> {
         // On the wall clock the plant must start each tick on time, whatever the supports do.
         match wire::process::set_fifo_scheduling(10) {
             Ok(()) => tracing::info!("real time: plant under SCHED_FIFO"),
-            Err(e) => tracing::warn!("real time: SCHED_FIFO refused ({e}); ticks may start late under load"),
+            Err(e) => tracing::warn!(
+                "real time: SCHED_FIFO refused ({e}); ticks may start late under load"
+            ),
         }
     }
     let period = Duration::from_secs_f64(config.timing.dt_control_s);
