@@ -150,6 +150,23 @@ fn face_processes(face: &str) -> String {
     String::from_utf8_lossy(&out.stdout).trim().to_owned()
 }
 
+/// Start `longwall-support` for `id` on `face` with `config`, which must be refused; its stderr.
+fn refused_support(config: &Path, face: &str, id: usize, what: &str) -> String {
+    let out = Command::new(SUPPORT)
+        .args([
+            "--config",
+            config.to_str().expect("utf8"),
+            "--face",
+            face,
+            "--id",
+            &id.to_string(),
+        ])
+        .output()
+        .expect("spawn support");
+    assert!(!out.status.success(), "{what} must be refused");
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
 /// SIGKILL the one process whose command line matches `pattern`.
 fn sigkill_matching(pattern: &str) {
     let pgrep = Command::new("pgrep")
@@ -266,22 +283,7 @@ fn intruders_are_refused_and_an_interrupted_run_cleans_up() {
     let mut run = start_face(&face, &run_dir, 3, 600, false);
 
     let config = run_dir.join("config.toml");
-    let duplicate = Command::new(SUPPORT)
-        .args([
-            "--config",
-            config.to_str().expect("utf8"),
-            "--face",
-            &face,
-            "--id",
-            "1",
-        ])
-        .output()
-        .expect("spawn duplicate");
-    assert!(
-        !duplicate.status.success(),
-        "a second support 1 must be refused"
-    );
-    let err = String::from_utf8_lossy(&duplicate.stderr);
+    let err = refused_support(&config, &face, 1, "a second support 1");
     assert!(
         err.contains("support 1") && err.contains("already"),
         "unclear refusal: {err}"
@@ -290,22 +292,7 @@ fn intruders_are_refused_and_an_interrupted_run_cleans_up() {
     let foreign = dir.join("foreign.toml");
     let text = std::fs::read_to_string(&config).expect("config");
     std::fs::write(&foreign, text.replacen("seed = 1", "seed = 2", 1)).expect("write");
-    let stranger = Command::new(SUPPORT)
-        .args([
-            "--config",
-            foreign.to_str().expect("utf8"),
-            "--face",
-            &face,
-            "--id",
-            "2",
-        ])
-        .output()
-        .expect("spawn stranger");
-    assert!(
-        !stranger.status.success(),
-        "a support with another config must be refused"
-    );
-    let err = String::from_utf8_lossy(&stranger.stderr);
+    let err = refused_support(&foreign, &face, 2, "a support with another config");
     assert!(err.contains("fingerprint"), "unclear refusal: {err}");
 
     assert!(

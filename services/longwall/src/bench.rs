@@ -112,16 +112,7 @@ fn realtime(args: &RealtimeArgs) -> Result<ExitCode> {
     .iter()
     .map(|s| s.to_string())
     .collect();
-    let Cli {
-        command: Command::Run(run_args),
-        ..
-    } = Cli::try_parse_from(&argv)?
-    else {
-        bail!("internal: not a run command")
-    };
-    crate::runtime::supervisor::run(&run_args)?;
-    let s: scenario::Summary =
-        serde_json::from_str(&std::fs::read_to_string(run_dir.join("summary.json"))?)?;
+    let s = run_face(&argv, &run_dir)?;
     let rt = s
         .runtime
         .realtime
@@ -282,7 +273,8 @@ fn scenario_args(n: usize, ticks: u64) -> Vec<String> {
     .collect()
 }
 
-fn engine_case(n: usize, ticks: u64) -> Result<(Case, Vec<f64>)> {
+/// The config `longwall sim` would run for the bench's scenario of N supports.
+fn bench_config(n: usize, ticks: u64) -> Result<scenario::ValidConfig> {
     let mut argv = vec!["longwall".to_owned(), "sim".to_owned()];
     argv.extend(scenario_args(n, ticks));
     let Cli {
@@ -292,7 +284,27 @@ fn engine_case(n: usize, ticks: u64) -> Result<(Case, Vec<f64>)> {
     else {
         bail!("internal: not a sim command")
     };
-    let config = crate::cli::resolve_config(&args.scenario)?;
+    crate::cli::resolve_config(&args.scenario)
+}
+
+/// Run `longwall run ARGV` in this process (the supervisor) and read the summary it wrote.
+fn run_face(argv: &[String], run_dir: &std::path::Path) -> Result<scenario::Summary> {
+    let Cli {
+        command: Command::Run(args),
+        ..
+    } = Cli::try_parse_from(argv)?
+    else {
+        bail!("internal: not a run command")
+    };
+    crate::runtime::supervisor::run(&args)?;
+    let path = run_dir.join("summary.json");
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("cannot read {}", path.display()))?;
+    Ok(serde_json::from_str(&text)?)
+}
+
+fn engine_case(n: usize, ticks: u64) -> Result<(Case, Vec<f64>)> {
+    let config = bench_config(n, ticks)?;
     let mut engine = engine::Engine::new(config, None)?;
     let mut samples = Vec::with_capacity(ticks as usize);
     let started = Instant::now();
@@ -317,16 +329,7 @@ fn engine_case(n: usize, ticks: u64) -> Result<(Case, Vec<f64>)> {
 }
 
 fn uds_case(n: usize, ticks: u64, dir: &std::path::Path) -> Result<(Case, Vec<f64>)> {
-    let mut argv = vec!["longwall".to_owned(), "sim".to_owned()];
-    argv.extend(scenario_args(n, ticks));
-    let Cli {
-        command: Command::Sim(args),
-        ..
-    } = Cli::try_parse_from(&argv)?
-    else {
-        bail!("internal: not a sim command")
-    };
-    let mut config = crate::cli::resolve_config(&args.scenario)?.into_inner();
+    let mut config = bench_config(n, ticks)?.into_inner();
     // One message each way per support-tick: no neighbour estimates over the sockets.
     config.cooperation.beta = 0.0;
     config.cooperation.gamma = 0.0;
@@ -368,16 +371,7 @@ fn lockstep_case(n: usize, ticks: u64, dir: &std::path::Path) -> Result<(Case, V
         run_dir.display().to_string(),
     ];
     argv.extend(scenario_args(n, ticks));
-    let Cli {
-        command: Command::Run(args),
-        ..
-    } = Cli::try_parse_from(&argv)?
-    else {
-        bail!("internal: not a run command")
-    };
-    crate::runtime::supervisor::run(&args)?;
-    let text = std::fs::read_to_string(run_dir.join("summary.json"))?;
-    let s: scenario::Summary = serde_json::from_str(&text)?;
+    let s = run_face(&argv, &run_dir)?;
     let p = s
         .runtime
         .tick_us

@@ -118,6 +118,34 @@ fn sim_writes_a_run_directory_that_reproduces_itself() {
     let _ = std::fs::remove_dir_all(root);
 }
 
+/// A config edited from `good` is refused by `sim` (before its run directory exists) and by
+/// `check`, both naming `needle`.
+fn assert_config_refused(root: &Path, good: &str, what: &str, body: &str, needle: &str) {
+    assert_ne!(body, good, "{what}: the edit did not apply");
+    let path = root.join(format!("{}.toml", what.replace(' ', "-")));
+    std::fs::write(&path, body).expect("write");
+    let out_dir = root.join("never");
+    let err = run_err(&[
+        "sim",
+        path.to_str().expect("utf8"),
+        "--out",
+        out_dir.to_str().expect("utf8"),
+    ]);
+    assert!(
+        err.contains(needle),
+        "{what}: message does not name `{needle}`:\n{err}"
+    );
+    assert!(
+        !out_dir.exists(),
+        "{what}: a refused run must not create its directory"
+    );
+    let err = run_err(&["check", path.to_str().expect("utf8")]);
+    assert!(
+        err.contains(needle),
+        "check, {what}: message does not name `{needle}`:\n{err}"
+    );
+}
+
 #[test]
 fn bad_configs_are_refused_with_the_field_named() {
     let root = scratch("badcfg");
@@ -161,24 +189,7 @@ fn bad_configs_are_refused_with_the_field_named() {
         ),
     ];
     for (what, body, needle) in cases {
-        assert_ne!(body, text, "{what}: the edit did not apply");
-        let path = root.join(format!("{}.toml", what.replace(' ', "-")));
-        std::fs::write(&path, body).expect("write");
-        let err = run_err(&[
-            "sim",
-            path.to_str().expect("utf8"),
-            "--out",
-            root.join("x").to_str().expect("utf8"),
-        ]);
-        assert!(
-            err.contains(needle),
-            "{what}: message does not name `{needle}`:\n{err}"
-        );
-        let err = run_err(&["check", path.to_str().expect("utf8")]);
-        assert!(
-            err.contains(needle),
-            "check, {what}: message does not name `{needle}`:\n{err}"
-        );
+        assert_config_refused(&root, &text, what, &body, needle);
     }
     let err = run_err(&["sim", "--preset", "paper-sine", "--supports", "0"]);
     assert!(err.contains("face.supports"), "{err}");
@@ -220,24 +231,7 @@ fn bad_schedules_are_refused_before_anything_starts() {
         ),
     ];
     for (what, body, needle) in cases {
-        assert_ne!(body, text, "{what}: the edit did not apply");
-        let path = root.join(format!("{}.toml", what.replace(' ', "-")));
-        std::fs::write(&path, body).expect("write");
-        let out_dir = root.join("never");
-        let err = run_err(&[
-            "sim",
-            path.to_str().expect("utf8"),
-            "--out",
-            out_dir.to_str().expect("utf8"),
-        ]);
-        assert!(
-            err.contains(needle),
-            "{what}: message does not name `{needle}`:\n{err}"
-        );
-        assert!(
-            !out_dir.exists(),
-            "{what}: a refused run must not create its directory"
-        );
+        assert_config_refused(&root, &text, what, &body, needle);
     }
     let err = run_err(&["sim", "--preset", "face", "--supports", "5000"]);
     assert!(
