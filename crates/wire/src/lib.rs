@@ -18,6 +18,7 @@
 //! Any change to a message layout bumps its type name and [`PROTOCOL_VERSION`].
 
 pub mod error;
+pub mod hosts;
 pub mod messages;
 pub mod ports;
 pub mod process;

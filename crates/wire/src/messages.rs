@@ -6,12 +6,13 @@
 use control::governor::GovernorReport;
 use control::{ControlOutput, Degradation, Estimate as DomainEstimate, NeighbourEstimate};
 use iceoryx2::prelude::ZeroCopySend;
+use serde::{Deserialize, Serialize};
 
 /// Version of the protocol as a whole; every message carries it.
 pub const PROTOCOL_VERSION: u32 = 4;
 
 /// What every message starts with: who sent it, for which run, for which tick.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 #[type_name("longwall::Header.v1")]
 #[repr(C)]
 pub struct Header {
@@ -40,7 +41,7 @@ impl Header {
 }
 
 /// Plant → support j, one entry per support in the tick's measurement slice.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 #[type_name("longwall::Measurement.v3")]
 #[repr(C)]
 pub struct Measurement {
@@ -85,7 +86,7 @@ fn degradation_code(d: Option<Degradation>) -> u32 {
 
 /// Support j → plant: the valve command for one tick, with the estimate it was computed from
 /// (the plant records both in the trace).
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 #[type_name("longwall::Command.v3")]
 #[repr(C)]
 pub struct Command {
@@ -109,7 +110,7 @@ pub struct Command {
 }
 
 /// Support j → its neighbours and monitors: the state estimate of one tick.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 #[type_name("longwall::Estimate.v2")]
 #[repr(C)]
 pub struct Estimate {

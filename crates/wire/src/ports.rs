@@ -128,6 +128,19 @@ impl MeasurementReceiver {
         }
     }
 
+    /// Drain every buffered slice; the newest one whole, if any came.
+    pub fn latest_slice(&self) -> Result<Option<Vec<Measurement>>, WireError> {
+        let mut newest = None;
+        while let Some(sample) = self
+            .subscriber
+            .receive()
+            .map_err(|e| failed("receive", &self.service, e))?
+        {
+            newest = Some(sample.payload().to_vec());
+        }
+        Ok(newest)
+    }
+
     /// Drain every buffered slice; the newest one's entry for `support`, if any came.
     pub fn latest(&self, support: usize) -> Result<Option<Measurement>, WireError> {
         let mut newest = None;

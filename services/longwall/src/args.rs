@@ -146,6 +146,33 @@ pub struct RunArgs {
     pub chaos: Option<f64>,
 }
 
+/// `host` joins a face across hosts as one of the hosts its config's `[[hosts]]` lists (not
+/// the first, which runs the plant under `longwall run`).
+#[derive(Debug, Clone, Args)]
+pub struct HostArgs {
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    #[command(flatten)]
+    pub output: OutputArgs,
+    /// This host's name in `[[hosts]]`.
+    #[arg(long)]
+    pub name: String,
+    /// Face name, as given to `longwall run --face` on the plant's host [default: from the
+    /// config's fingerprint, as there].
+    #[arg(long)]
+    pub face: Option<String>,
+    /// Fault injection: SIGKILL support ID (one of this host's) at simulated time SECONDS
+    /// (repeatable).
+    #[arg(long, value_name = "ID@SECONDS")]
+    pub kill: Vec<String>,
+    /// Fault injection: random SIGKILLs of this host's supports, per simulated second.
+    #[arg(long, value_name = "KILLS_PER_SIM_SECOND")]
+    pub chaos: Option<f64>,
+    /// Hold each frame this host sends for this long, µs (a link delay, for benchmarks).
+    #[arg(long, default_value_t = 0)]
+    pub link_delay_us: u64,
+}
+
 /// The config a command runs: file or preset, then flags, then validation.
 pub fn resolve_config(args: &ScenarioArgs) -> Result<ValidConfig> {
     let mut config = match (&args.config, &args.preset) {

@@ -8,7 +8,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use scenario::presets;
 
-use crate::args::{RunArgs, SimArgs};
+use crate::args::{HostArgs, RunArgs, SimArgs};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -27,6 +27,8 @@ pub enum Command {
     Sim(SimArgs),
     /// Run a scenario distributed: a plant process and one process per support over iceoryx2.
     Run(RunArgs),
+    /// Join a face across hosts as one of its `[[hosts]]`: this host's agent and supports.
+    Host(HostArgs),
     /// Benchmarks of the runtime.
     #[command(subcommand)]
     Bench(crate::tools::bench::BenchCommand),
@@ -57,6 +59,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Sim(args) => crate::sim::run(&args),
         Command::Run(args) => crate::run::run(&args),
+        Command::Host(args) => crate::run::host(&args),
         Command::Bench(command) => crate::tools::bench::run(&command),
         Command::Report { dirs } => crate::tools::report::run(&dirs),
         Command::Preset { name } => {

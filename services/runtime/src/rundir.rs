@@ -212,3 +212,11 @@ pub fn read_summary(dir: &Path) -> Result<scenario::Summary> {
     serde_json::from_str(&text)
         .with_context(|| format!("{} is not a longwall summary", path.display()))
 }
+
+/// Why a face across hosts stopped early, as its gateway wrote it in `hosts.json` (naming the
+/// host), if it did.
+pub fn read_lost_host(dir: &Path) -> Option<String> {
+    let text = std::fs::read_to_string(dir.join("hosts.json")).ok()?;
+    let value: serde_json::Value = serde_json::from_str(&text).ok()?;
+    value.get("lost")?.as_str().map(str::to_owned)
+}

@@ -10,6 +10,7 @@ mod cooperation;
 mod error;
 mod faults;
 mod full_scale;
+mod hosts;
 mod overrides;
 mod schema;
 mod sections;
@@ -21,6 +22,7 @@ mod validate_controller;
 pub use cooperation::{CooperationConfig, CooperationMode};
 pub use error::ConfigError;
 pub use faults::FaultSpec;
+pub use hosts::HostSpec;
 pub use overrides::{Override, SupportDifferences};
 pub use schema::{Config, SUPPORTS_CEILING};
 pub use sections::{

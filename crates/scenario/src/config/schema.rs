@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::cooperation::{CooperationConfig, CooperationMode};
 use super::error::ConfigError;
 use super::faults::FaultSpec;
+use super::hosts::HostSpec;
 use super::overrides::Override;
 use super::sections::{
     ControllerConfig, ControllerKind, DisturbanceConfig, FaceConfig, Record, RuntimeConfig,
@@ -56,6 +57,9 @@ pub struct Config {
     /// Injected faults of the face itself (sensors, links); process kills are `run` options.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub faults: Vec<FaultSpec>,
+    /// The machines a face spans (absent: one); the first runs the plant.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub hosts: Vec<HostSpec>,
 }
 
 /// Hard upper bound on `face.max_supports`, whatever a config says.

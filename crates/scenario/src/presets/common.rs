@@ -83,5 +83,6 @@ pub(crate) fn base(preset: &str, supports: usize, schedule: Schedule) -> Config 
         supply: None,
         overrides: Vec::new(),
         faults: Vec::new(),
+        hosts: Vec::new(),
     }
 }

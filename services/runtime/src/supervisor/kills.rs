@@ -32,7 +32,15 @@ impl Kill {
 /// The kills of a run, latest first (the supervisor pops them as simulated time passes): the
 /// given ones, checked against the face and the run's length, and a Poisson process of
 /// `chaos` kills per simulated second seeded from the run's seed (so a chaos run repeats).
-pub fn schedule(config: &ValidConfig, given: &[Kill], chaos: Option<f64>) -> Result<Vec<Kill>> {
+///
+/// `local` are the supports this host runs: a kill of another host's support is refused, and
+/// random kills fall on this host's only.
+pub fn schedule(
+    config: &ValidConfig,
+    local: std::ops::RangeInclusive<usize>,
+    given: &[Kill],
+    chaos: Option<f64>,
+) -> Result<Vec<Kill>> {
     let n = config.face.supports;
     let duration = config.timing.duration_s;
     let mut kills = Vec::with_capacity(given.len());
@@ -43,6 +51,14 @@ pub fn schedule(config: &ValidConfig, given: &[Kill], chaos: Option<f64>) -> Res
                 "--kill {spec}: support {} is outside the face (0..{})",
                 k.support,
                 n - 1
+            );
+        }
+        if !local.contains(&k.support) {
+            bail!(
+                "--kill {spec}: support {} runs on another host (this one runs {}..={})",
+                k.support,
+                local.start(),
+                local.end()
             );
         }
         if !(k.at_s.is_finite() && k.at_s >= 0.0) {
@@ -64,10 +80,10 @@ pub fn schedule(config: &ValidConfig, given: &[Kill], chaos: Option<f64>) -> Res
             if t >= duration {
                 break;
             }
-            kills.push(Kill {
-                at_s: t,
-                support: (rng.next_u64() % n as u64) as usize,
-            });
+            let support = (rng.next_u64() % n as u64) as usize;
+            if local.contains(&support) {
+                kills.push(Kill { at_s: t, support });
+            }
         }
     }
     kills.sort_by(|a, b| b.at_s.total_cmp(&a.at_s));
@@ -89,7 +105,7 @@ mod tests {
     fn kills_are_parsed_checked_and_ordered_latest_first() {
         let config = face(10, 5.0);
         let given = ["3@2.5", "1@0.5", " 9 @ 4.9 "].map(|s| Kill::parse(s).expect("parses"));
-        let k = schedule(&config, &given, None).expect("valid");
+        let k = schedule(&config, 0..=9, &given, None).expect("valid");
         assert_eq!(
             k.iter().map(|k| (k.support, k.at_s)).collect::<Vec<_>>(),
             [(9, 4.9), (3, 2.5), (1, 0.5)]
@@ -99,7 +115,7 @@ mod tests {
             ("3@7", "ends at 5 s"),
             ("3@-1", ">= 0"),
         ] {
-            let err = schedule(&config, &[Kill::parse(bad).expect("parses")], None)
+            let err = schedule(&config, 0..=9, &[Kill::parse(bad).expect("parses")], None)
                 .expect_err("refused")
                 .to_string();
             assert!(err.contains(needle), "{bad}: {err}");
@@ -112,8 +128,8 @@ mod tests {
     #[test]
     fn chaos_is_seeded_within_the_run_and_the_face() {
         let config = face(10, 20.0);
-        let a = schedule(&config, &[], Some(2.0)).expect("valid");
-        let b = schedule(&config, &[], Some(2.0)).expect("valid");
+        let a = schedule(&config, 0..=9, &[], Some(2.0)).expect("valid");
+        let b = schedule(&config, 0..=9, &[], Some(2.0)).expect("valid");
         assert_eq!(a, b, "the same seed gives the same kills");
         assert!(
             a.len() > 10 && a.len() < 80,
@@ -124,8 +140,23 @@ mod tests {
         assert!(a.windows(2).all(|w| w[0].at_s >= w[1].at_s));
         let mut other = config.into_inner();
         other.seed += 1;
-        let other = schedule(&other.validate().expect("valid"), &[], Some(2.0)).expect("valid");
+        let other =
+            schedule(&other.validate().expect("valid"), 0..=9, &[], Some(2.0)).expect("valid");
         assert_ne!(a, other);
-        assert!(schedule(&face(10, 20.0), &[], Some(0.0)).is_err());
+        assert!(schedule(&face(10, 20.0), 0..=9, &[], Some(0.0)).is_err());
+        let here = schedule(&face(10, 20.0), 5..=9, &[], Some(2.0)).expect("valid");
+        assert!(!here.is_empty() && here.iter().all(|k| (5..=9).contains(&k.support)));
+        let elsewhere = schedule(
+            &face(10, 20.0),
+            5..=9,
+            &[Kill::parse("2@1").expect("parses")],
+            None,
+        );
+        assert!(
+            elsewhere
+                .expect_err("refused")
+                .to_string()
+                .contains("another host")
+        );
     }
 }

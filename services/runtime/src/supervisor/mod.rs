@@ -4,6 +4,10 @@
 //! what dead processes left in shared memory, and write `supervisor.json`. The plant writes the
 //! run's summary.json; the supervisor reads it back for its caller.
 //!
+//! On a face across hosts (`[[hosts]]`) each host has its own supervisor for its own supports:
+//! on the first, `longwall run` also starts the gateway (`longwall-host gateway`) beside the
+//! plant; on every other, `longwall host` ([`join`]) starts the host agent in the plant's place.
+//!
 //! Phases: [`Supervisor::launch`], [`Supervisor::watch`], [`Supervisor::reap`]; [`run`] chains
 //! them.
 
@@ -47,6 +51,20 @@ pub struct RunOptions {
     pub chaos: Option<f64>,
     /// The command that started the run, for summary.json.
     pub command: String,
+    /// `longwall host --name`: join a face across hosts as this host (None: run the plant).
+    pub host: Option<String>,
+    /// Benchmark only: the host agent holds each frame it sends this long, µs.
+    pub link_delay_us: u64,
+}
+
+/// The face name both ends of a face across hosts agree on without being told: from the
+/// config's fingerprint. A one-host face defaults to `run<pid>`.
+pub fn default_face(config: &ValidConfig) -> String {
+    if config.hosts.is_empty() {
+        format!("run{}", std::process::id())
+    } else {
+        format!("lw-{}", &config.fingerprint_hex()[..8])
+    }
 }
 
 /// What a finished run left.
@@ -57,6 +75,23 @@ pub struct RunOutcome {
     /// The plant's exit: success, interrupted (130), or a failure.
     pub plant_status: ExitStatus,
     pub shutdown_s: f64,
+}
+
+/// What `longwall host` left.
+#[derive(Debug)]
+pub struct HostOutcome {
+    pub dir: PathBuf,
+    pub agent_status: ExitStatus,
+    pub shutdown_s: f64,
+}
+
+/// Which part of a face this supervisor runs.
+#[derive(Debug, Clone, PartialEq, Eq)]
+enum Place {
+    /// The plant, its supports, and the gateway when there are other hosts.
+    PlantHost,
+    /// Host `name` of `[[hosts]]`: its agent and its supports.
+    Host { name: String },
 }
 
 /// What the supervisor did, in the run directory as `supervisor.json` (its one writer).
@@ -100,9 +135,18 @@ pub fn refuse_running(face: &FaceName) -> Result<()> {
 #[derive(Debug)]
 pub struct Supervisor {
     config: ValidConfig,
+    /// The face the supports of this host live on (`<face>-<host>` on a host other than the
+    /// plant's).
     face: FaceName,
     dir: PathBuf,
-    plant: Child,
+    /// The plant, or this host's agent: when it ends, the run ends here.
+    core: Child,
+    core_name: &'static str,
+    /// Beside the plant on a face across hosts.
+    gateway: Option<Child>,
+    gateway_failed: Option<ExitStatus>,
+    /// The supports this host runs; `supports[i]` is support `first + i`.
+    first: usize,
     supports: Vec<(String, Child)>,
     support_bin: PathBuf,
     support_args: SupportArgs,
@@ -113,29 +157,62 @@ pub struct Supervisor {
 }
 
 impl Supervisor {
-    /// Check everything that can be checked, then start the plant and every support.
+    /// Check everything that can be checked, then start the plant (or this host's agent), the
+    /// gateway if the face spans hosts, and every support of this host.
     pub fn launch(config: ValidConfig, options: RunOptions) -> Result<Self> {
         if config.controller.kind == ControllerKind::OpenLoop {
             bail!(
                 "open-loop runs have no support processes; use `longwall sim --controller open-loop`"
             );
         }
+        let (place, index) = match &options.host {
+            None => (Place::PlantHost, 0),
+            Some(name) => match config.host(name) {
+                Some((0, _)) => bail!(
+                    "host `{name}` runs the plant: start it with `longwall run`, not `longwall host`"
+                ),
+                Some((i, _)) => (Place::Host { name: name.clone() }, i),
+                None => bail!(
+                    "there is no host `{name}` in the config's [[hosts]] ({})",
+                    if config.hosts.is_empty() {
+                        "it lists none".to_owned()
+                    } else {
+                        config
+                            .hosts
+                            .iter()
+                            .map(|h| h.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    }
+                ),
+            },
+        };
+        let local = config.local_supports(index);
         let stop = crate::signals::stop_flag();
-        let kills = kills::schedule(&config, &options.kills, options.chaos)?;
-        let face = FaceName::new(
-            &options
-                .face
-                .clone()
-                .unwrap_or_else(|| format!("run{}", std::process::id())),
-        )?;
+        let kills = kills::schedule(&config, local.clone(), &options.kills, options.chaos)?;
+        let face_key = options
+            .face
+            .clone()
+            .unwrap_or_else(|| default_face(&config));
+        let face = match &place {
+            Place::PlantHost => FaceName::new(&face_key)?,
+            Place::Host { name } => FaceName::new(&format!("{face_key}-{name}"))?,
+        };
         refuse_running(&face)?;
-        let plant_bin = children::sibling_binary("longwall-plant")?;
+        let host_bin = if config.hosts.is_empty() {
+            None
+        } else {
+            Some(children::sibling_binary("longwall-host")?)
+        };
         let support_bin = children::sibling_binary("longwall-support")?;
         let stale = cleanup_face(&face, false);
         if stale > 0 {
             tracing::info!(stale, "removed resources of dead iceoryx2 nodes");
         }
-        let label = format!("{}-{}", config.preset, config.controller_label());
+        let label = match &place {
+            Place::PlantHost => format!("{}-{}", config.preset, config.controller_label()),
+            Place::Host { name } => format!("{}-host-{name}", config.preset),
+        };
         let dir = rundir::prepare(options.out.as_deref(), &label, options.replace)?;
         rundir::write_text(&dir, "config.toml", &config.to_toml())?;
         let config_path = dir.join("config.toml");
@@ -151,21 +228,53 @@ impl Supervisor {
             .with_context(|| format!("cannot create {}", checkpoints.display()))?;
         let process = FaceProcess {
             config: config_path,
-            face: face.as_str().to_owned(),
+            face: face_key.clone(),
             startup_timeout_s: STARTUP_TIMEOUT_S,
             die_with_parent: true,
         };
-        let plant_args = PlantArgs {
-            process: process.clone(),
-            out: dir.clone(),
-            liveness_ms: None,
-            mode: options.mode,
-            command: Some(options.command.clone()),
-        };
         let started = Instant::now();
-        let plant = spawn(&plant_bin, &plant_args.to_args(), "the plant")?;
+        let (core, core_name, gateway) = match &place {
+            Place::PlantHost => {
+                let plant_args = PlantArgs {
+                    process: process.clone(),
+                    out: dir.clone(),
+                    liveness_ms: None,
+                    mode: options.mode,
+                    command: Some(options.command.clone()),
+                };
+                let plant_bin = children::sibling_binary("longwall-plant")?;
+                let plant = spawn(&plant_bin, &plant_args.to_args(), "the plant")?;
+                let gateway = match &host_bin {
+                    Some(bin) => {
+                        let args = process.args().value("--out", dir.clone()).into_vec();
+                        let mut all = vec!["gateway".into()];
+                        all.extend(args);
+                        Some(spawn(bin, &all, "the host gateway")?)
+                    }
+                    None => None,
+                };
+                (plant, "the plant", gateway)
+            }
+            Place::Host { name } => {
+                let bin = host_bin
+                    .as_ref()
+                    .context("a host of a face across hosts needs longwall-host")?;
+                let mut all = vec!["agent".into()];
+                all.extend(
+                    process
+                        .args()
+                        .value("--name", name.clone())
+                        .value("--link-delay-us", options.link_delay_us.to_string())
+                        .into_vec(),
+                );
+                (spawn(bin, &all, "the host agent")?, "the host agent", None)
+            }
+        };
         let support_args = SupportArgs {
-            process,
+            process: FaceProcess {
+                face: face.as_str().to_owned(),
+                ..process
+            },
             id: 0,
             checkpoint_dir: Some(checkpoints),
         };
@@ -174,20 +283,24 @@ impl Supervisor {
             supervision: Supervision::new(n, config.runtime),
             record: Record {
                 face: face.as_str().to_owned(),
-                processes_started: 1,
+                processes_started: 1 + u64::from(gateway.is_some()),
                 ..Record::default()
             },
             config,
             face,
             dir,
-            plant,
-            supports: Vec::with_capacity(n),
+            core,
+            core_name,
+            gateway,
+            gateway_failed: None,
+            first: *local.start(),
+            supports: Vec::with_capacity(local.clone().count()),
             support_bin,
             support_args,
             kills,
             stop,
         };
-        for j in 0..n {
+        for j in local {
             match this.spawn_support(j) {
                 Ok(child) => this.supports.push((format!("support {j}"), child)),
                 Err(e) => {
@@ -197,7 +310,7 @@ impl Supervisor {
             }
         }
         tracing::info!(
-            supports = n,
+            supports = this.supports.len(),
             spawn_s = started.elapsed().as_secs_f64(),
             "all processes started"
         );
@@ -221,7 +334,10 @@ impl Supervisor {
             .iter_mut()
             .map(|(name, c)| (name.as_str(), c))
             .collect();
-        all.push(("plant", &mut self.plant));
+        all.push((self.core_name, &mut self.core));
+        if let Some(g) = &mut self.gateway {
+            all.push(("the host gateway", g));
+        }
         stop_all(all);
         cleanup_face(&self.face, true);
     }
@@ -236,11 +352,26 @@ impl Supervisor {
         let status = loop {
             if self.stop.swap(false, Ordering::Relaxed) {
                 tracing::warn!("interrupted: stopping the face");
-                signal(&self.plant, wire::process::SIGTERM);
+                signal(&self.core, wire::process::SIGTERM);
                 stopping = true;
             }
-            if let Some(status) = self.plant.try_wait().context("waiting for the plant")? {
+            if let Some(status) = self
+                .core
+                .try_wait()
+                .with_context(|| format!("waiting for {}", self.core_name))?
+            {
                 break status;
+            }
+            if self.gateway_failed.is_none()
+                && let Some(g) = &mut self.gateway
+                && let Ok(Some(status)) = g.try_wait()
+                && !status.success()
+            {
+                // A remote host is lost: the run cannot go on as configured.
+                tracing::error!("the host gateway failed ({status}): stopping the face");
+                self.gateway_failed = Some(status);
+                signal(&self.core, wire::process::SIGTERM);
+                stopping = true;
             }
             if block.is_none() {
                 block = wire::LockstepBlock::open(&self.face).ok();
@@ -267,7 +398,7 @@ impl Supervisor {
             && at_s <= sim_s
         {
             self.kills.pop();
-            let child = &mut self.supports[j].1;
+            let child = &mut self.supports[j - self.first].1;
             if running(child) {
                 tracing::info!(support = j, sim_s, "fault injection: SIGKILL");
                 let _ = child.kill();
@@ -294,15 +425,16 @@ impl Supervisor {
 
     /// Notice supports that exited; restart those whose restart is due.
     fn restart_dead(&mut self, block: Option<&wire::LockstepBlock>, stopping: bool, sim_s: f64) {
-        for j in 0..self.supports.len() {
+        for i in 0..self.supports.len() {
+            let j = self.first + i;
             if self.supervision.watched(j)
-                && let Ok(Some(status)) = self.supports[j].1.try_wait()
+                && let Ok(Some(status)) = self.supports[i].1.try_wait()
             {
                 if status.success() {
                     self.supervision.exited(j);
                     continue;
                 }
-                tracing::warn!("{} died: {status}", self.supports[j].0);
+                tracing::warn!("{} died: {status}", self.supports[i].0);
                 self.died(j, block, sim_s);
             }
             if stopping || !self.supervision.take_due(j, Instant::now()) {
@@ -324,7 +456,7 @@ impl Supervisor {
             });
             match self.spawn_support(j) {
                 Ok(c) => {
-                    self.supports[j].1 = c;
+                    self.supports[i].1 = c;
                     tracing::info!(
                         support = j,
                         restarts = self.supervision.restarts(),
@@ -336,17 +468,51 @@ impl Supervisor {
         }
     }
 
-    /// Stop the supports, clean up, write supervisor.json and read the plant's summary.
-    pub fn reap(mut self, plant_status: ExitStatus) -> Result<RunOutcome> {
-        let plant_done = Instant::now();
+    /// Stop the supports (and the gateway), clean up and write supervisor.json; then, on the
+    /// plant's host, read the plant's summary (or the gateway's reason for stopping).
+    pub fn reap(self, plant_status: ExitStatus) -> Result<RunOutcome> {
+        let (dir, shutdown_s, gateway_failed) = self.stop_and_clean()?;
+        if let Some(status) = gateway_failed {
+            let reason = rundir::read_lost_host(&dir).unwrap_or_else(|| {
+                format!("the host gateway failed ({status}) without saying why")
+            });
+            bail!("the face stopped: {reason}");
+        }
+        let summary = match rundir::read_summary(&dir) {
+            Ok(s) => s,
+            Err(_) => bail!(
+                "the plant exited ({plant_status}) without writing {}",
+                dir.join("summary.json").display()
+            ),
+        };
+        Ok(RunOutcome {
+            dir,
+            summary,
+            plant_status,
+            shutdown_s,
+        })
+    }
+
+    /// The common end of every host's run: SIGTERM, grace, SIGKILL, reap; clean shared memory.
+    fn stop_and_clean(mut self) -> Result<(PathBuf, f64, Option<ExitStatus>)> {
+        let core_done = Instant::now();
         self.record.restarts = self.supervision.restarts();
-        self.record.killed_after_grace = stop_all(
-            self.supports
-                .iter_mut()
-                .map(|(name, c)| (name.as_str(), c))
-                .collect(),
-        );
-        self.record.shutdown_s = plant_done.elapsed().as_secs_f64();
+        let mut all: Vec<(&str, &mut Child)> = self
+            .supports
+            .iter_mut()
+            .map(|(name, c)| (name.as_str(), c))
+            .collect();
+        if let Some(g) = &mut self.gateway {
+            all.push(("the host gateway", g));
+        }
+        self.record.killed_after_grace = stop_all(all);
+        if let (None, Some(g)) = (self.gateway_failed, &mut self.gateway)
+            && let Ok(Some(status)) = g.try_wait()
+            && !status.success()
+        {
+            self.gateway_failed = Some(status);
+        }
+        self.record.shutdown_s = core_done.elapsed().as_secs_f64();
         let cleaned = cleanup_face(&self.face, true);
         tracing::info!(
             shutdown_s = self.record.shutdown_s,
@@ -355,19 +521,7 @@ impl Supervisor {
             "face stopped"
         );
         rundir::write_json(&self.dir, "supervisor.json", &self.record)?;
-        let summary = match rundir::read_summary(&self.dir) {
-            Ok(s) => s,
-            Err(_) => bail!(
-                "the plant exited ({plant_status}) without writing {}",
-                self.dir.join("summary.json").display()
-            ),
-        };
-        Ok(RunOutcome {
-            dir: self.dir,
-            summary,
-            plant_status,
-            shutdown_s: self.record.shutdown_s,
-        })
+        Ok((self.dir, self.record.shutdown_s, self.gateway_failed))
     }
 }
 
@@ -386,4 +540,29 @@ pub fn run(
             Err(e)
         }
     }
+}
+
+/// `longwall host`: join a face across hosts as one of its hosts (launch, watch, stop).
+pub fn join(
+    config: ValidConfig,
+    options: RunOptions,
+    progress: &mut dyn Progress,
+) -> Result<HostOutcome> {
+    if options.host.is_none() {
+        bail!("`longwall host` needs the host's name (--name)");
+    }
+    let mut supervisor = Supervisor::launch(config, options)?;
+    let status = match supervisor.watch(progress) {
+        Ok(status) => status,
+        Err(e) => {
+            supervisor.abort();
+            return Err(e);
+        }
+    };
+    let (dir, shutdown_s, _) = supervisor.stop_and_clean()?;
+    Ok(HostOutcome {
+        dir,
+        agent_status: status,
+        shutdown_s,
+    })
 }

@@ -91,15 +91,24 @@ fn own_sender<P>(
 }
 
 /// A neighbour's recent estimates: it may already have published tick k when we read, so the
-/// last few are kept and the one of tick k−1 is picked.
+/// last few are kept and the one of tick k−1 is picked. (The host gateway reads the supports at
+/// a host's range ends the same way.)
 #[derive(Debug)]
-struct Neighbour {
+pub struct Neighbour {
     receiver: EstimateReceiver,
     recent: [Option<Estimate>; SUBSCRIBER_BUFFER],
 }
 
 impl Neighbour {
-    fn estimate_of(&mut self, tick: u64, expect: Expect) -> Result<Option<Estimate>> {
+    pub fn new(receiver: EstimateReceiver) -> Self {
+        Self {
+            receiver,
+            recent: [None; SUBSCRIBER_BUFFER],
+        }
+    }
+
+    /// Its estimate of `tick`, if it came (and is of this run).
+    pub fn estimate_of(&mut self, tick: u64, expect: Expect) -> Result<Option<Estimate>> {
         while let Some(e) = self.receiver.receive()? {
             let slot = (e.header.tick % self.recent.len() as u64) as usize;
             self.recent[slot] = Some(e);
@@ -219,10 +228,7 @@ impl Support {
         let neighbour = |i: Option<usize>| -> Result<Option<Neighbour>> {
             Ok(i.map(|i| services.estimate_receiver(i))
                 .transpose()?
-                .map(|receiver| Neighbour {
-                    receiver,
-                    recent: [None; SUBSCRIBER_BUFFER],
-                }))
+                .map(Neighbour::new))
         };
         let neighbours = [
             neighbour(id.checked_sub(1))?,

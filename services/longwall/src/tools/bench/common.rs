@@ -97,6 +97,8 @@ pub fn run_face(
         kills: Vec::new(),
         chaos: None,
         command: std::env::args().collect::<Vec<_>>().join(" "),
+        host: None,
+        link_delay_us: 0,
     };
     Ok(runtime::supervisor::run(config, options, &mut runtime::progress::Silent)?.summary)
 }

@@ -1,0 +1,467 @@
+//! `longwall-host gateway`: beside the plant on the first host, the stand-in for every support
+//! that runs elsewhere. It joins the plant's lockstep block as those supports, and per tick
+//! sends each remote host one `Down` frame (its measurements of tick k, and the estimates of
+//! tick k − 1 of the supports just beyond its range, from this host or another), waits for its
+//! `Up`, publishes the commands and end estimates in it on this host's services as the remote
+//! supports would, and completes their slots. The plant cannot tell a remote support from a
+//! local one; it does not link Zenoh.
+//!
+//! A host that stays silent for [`silence_limit`] ends the run: the gateway writes the reason
+//! (naming the host) to `hosts.json` and exits with it; `longwall run` reports it.
+//!
+//! Phases: [`Gateway::start`] (the plant's block, every remote host greeted and ready, its
+//! slots joined), [`Gateway::run`] (one [`Gateway::tick`] per generation), [`Gateway::finish`].
+
+use std::collections::HashMap;
+use std::ops::RangeInclusive;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+use clap::Parser;
+use runtime::args::FaceProcess;
+use runtime::support::Neighbour;
+use scenario::ValidConfig;
+use scenario::summary::TickPercentiles;
+use serde::Serialize;
+use wire::hosts::{Direction, Envelope, Frame, FrameExpect, FrameHeader, key};
+use wire::{
+    CommandSender, Estimate, EstimateSender, Expect, FaceName, FaceServices, LockstepBlock,
+    Measurement, MeasurementReceiver,
+};
+
+use crate::agent::silence_limit;
+use crate::link::{Link, LinkCounts, open_session};
+
+#[derive(Debug, Clone, Parser)]
+pub struct GatewayArgs {
+    #[command(flatten)]
+    pub process: FaceProcess,
+    /// The run directory: `hosts.json` goes there.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// One remote host as the gateway sees it.
+struct Remote {
+    name: String,
+    endpoint: String,
+    range: RangeInclusive<usize>,
+    link: Link,
+    /// This host's publishers for the remote supports' commands, in range order.
+    commands: Vec<CommandSender>,
+    /// ... and for the estimates of its range's ends.
+    estimates: Vec<(usize, EstimateSender)>,
+    /// Send of `Down` to arrival of its `Up`, µs, per tick.
+    round_trip_us: Vec<f64>,
+}
+
+/// What the gateway writes to `hosts.json`, per remote host.
+#[derive(Debug, Serialize)]
+struct HostRecord {
+    name: String,
+    endpoint: String,
+    supports: [usize; 2],
+    #[serde(flatten)]
+    counts: LinkCounts,
+    round_trip: Option<TickPercentiles>,
+}
+
+#[derive(Debug, Serialize)]
+struct Record {
+    transport: &'static str,
+    hosts: Vec<HostRecord>,
+    /// Why the run stopped early, naming the host; None when it ran to the end.
+    lost: Option<String>,
+}
+
+/// A gateway whose remote hosts are all ready and whose slots are joined.
+pub struct Gateway {
+    config: ValidConfig,
+    expect: Expect,
+    block: LockstepBlock,
+    measurements: MeasurementReceiver,
+    remotes: Vec<Remote>,
+    /// This host's supports whose estimates a remote host needs.
+    local_edges: Vec<(usize, Neighbour)>,
+    /// The newest end estimates that came from the remote hosts, by support.
+    remote_edges: HashMap<usize, Estimate>,
+    silence: Duration,
+    stop: Arc<AtomicBool>,
+    out: PathBuf,
+    last_generation: u32,
+    _session: zenoh::Session,
+    _services: FaceServices,
+}
+
+impl std::fmt::Debug for Gateway {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Gateway")
+            .field("remotes", &self.remotes.len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl Gateway {
+    /// Open the plant's face, listen for the remote hosts, greet them, wait until each is
+    /// ready, and join the plant's block as their supports.
+    pub fn start(args: &GatewayArgs) -> Result<Option<Self>> {
+        let stop = runtime::signals::stop_flag();
+        let config = runtime::config::load(&args.process.config)?;
+        if config.hosts.len() < 2 {
+            bail!("the config lists no [[hosts]]: a one-host face needs no gateway");
+        }
+        runtime::signals::raise_fd_limit();
+        if args.process.die_with_parent && !wire::process::terminate_with_parent().unwrap_or(true) {
+            bail!("the process that started this gateway is gone");
+        }
+        let face = FaceName::new(&args.process.face)?;
+        let deadline = Instant::now() + Duration::from_secs(args.process.startup_timeout_s);
+        let block = loop {
+            match LockstepBlock::open(&face) {
+                Ok(b) => break b,
+                Err(e) if Instant::now() > deadline => {
+                    return Err(e).context("the gateway found no plant");
+                }
+                Err(_) if stop.load(Ordering::Relaxed) => return Ok(None),
+                Err(_) => std::thread::sleep(Duration::from_millis(5)),
+            }
+        };
+        if block.fingerprint() != config.fingerprint() {
+            bail!(
+                "gateway: config fingerprint {} differs from the plant's {:016x}",
+                config.fingerprint_hex(),
+                block.fingerprint()
+            );
+        }
+        let expect = Expect {
+            fingerprint: config.fingerprint(),
+            run: block.run(),
+        };
+        let n = config.face.supports;
+        let services = FaceServices::join(&face, "gateway", config.face.max_supports)?;
+        let session = open_session(&config.hosts[0].endpoint, None)?;
+        let mut remotes = Vec::new();
+        for (index, h) in config.hosts.iter().enumerate().skip(1) {
+            let range = h.range();
+            let link = Link::new(
+                &session,
+                &h.name,
+                key(face.as_str(), &h.name, Direction::Down),
+                key(face.as_str(), &h.name, Direction::Up),
+                FrameExpect {
+                    fingerprint: expect.fingerprint,
+                    run: None,
+                    host: index,
+                },
+            )?;
+            let commands = range
+                .clone()
+                .map(|j| services.command_sender(j))
+                .collect::<Result<Vec<_>, _>>()?;
+            let mut estimates = Vec::new();
+            for j in [*range.start(), *range.end()] {
+                if estimates.iter().all(|(i, _)| *i != j) {
+                    estimates.push((j, services.estimate_sender(j)?));
+                }
+            }
+            remotes.push(Remote {
+                name: h.name.clone(),
+                endpoint: h.endpoint.clone(),
+                range,
+                link,
+                commands,
+                estimates,
+                round_trip_us: Vec::new(),
+            });
+        }
+        let local = config.local_supports(0);
+        let mut local_edges = Vec::new();
+        for r in &remotes {
+            for j in [r.range.start().checked_sub(1), Some(r.range.end() + 1)]
+                .into_iter()
+                .flatten()
+            {
+                if j < n && local.contains(&j) && local_edges.iter().all(|(i, _)| *i != j) {
+                    local_edges.push((j, Neighbour::new(services.estimate_receiver(j)?)));
+                }
+            }
+        }
+        let measurements = services.measurement_receiver()?;
+        let mut this = Self {
+            silence: silence_limit(Duration::from_millis(config.runtime.liveness_ms)),
+            config,
+            expect,
+            last_generation: block.generation(),
+            block,
+            measurements,
+            remotes,
+            local_edges,
+            remote_edges: HashMap::new(),
+            stop,
+            out: args.out.clone(),
+            _session: session,
+            _services: services,
+        };
+        if !this.greet_all(deadline)? {
+            return Ok(None);
+        }
+        for r in &this.remotes {
+            for j in r.range.clone() {
+                this.block.join(j).with_context(|| {
+                    format!(
+                        "the gateway cannot stand in for support {j} of host `{}`",
+                        r.name
+                    )
+                })?;
+            }
+        }
+        tracing::info!(
+            hosts = this.remotes.len(),
+            "gateway: every remote host is ready"
+        );
+        Ok(Some(this))
+    }
+
+    /// Answer every host's `Hello` (refusing another config) until each says `Ready`.
+    fn greet_all(&mut self, deadline: Instant) -> Result<bool> {
+        let mut ready = vec![false; self.remotes.len()];
+        let (fingerprint, run) = (self.expect.fingerprint, self.expect.run);
+        while ready.iter().any(|r| !r) {
+            if self.stop.load(Ordering::Relaxed) {
+                return Ok(false);
+            }
+            if Instant::now() > deadline {
+                let waiting: Vec<&str> = self
+                    .remotes
+                    .iter()
+                    .zip(&ready)
+                    .filter(|(_, r)| !**r)
+                    .map(|(h, _)| h.name.as_str())
+                    .collect();
+                bail!(
+                    "host(s) {} did not join within the start-up timeout: start `longwall host --name NAME` with this config on each",
+                    waiting.join(", ")
+                );
+            }
+            for (r, is_ready) in self.remotes.iter_mut().zip(&mut ready) {
+                let host = r.link.expect.host;
+                let until = Instant::now() + Duration::from_millis(20);
+                while let Some(e) = r.link.receive_unchecked_until(until)? {
+                    let theirs = e.header.fingerprint;
+                    match e.frame {
+                        Frame::Hello { name } if theirs != fingerprint => {
+                            let why = format!(
+                                "config fingerprint {theirs:016x} is not the face's {fingerprint:016x}: every host must load the same config file"
+                            );
+                            r.link.refuse(format!("Hello from `{name}`: {why}"));
+                            // In their fingerprint, so that they read it.
+                            r.link.send(&Envelope {
+                                header: FrameHeader::new(theirs, 0, host, 0),
+                                frame: Frame::Refused { why },
+                            })?;
+                        }
+                        Frame::Hello { name } if name != r.name => {
+                            r.link.refuse(format!(
+                                "Hello from `{name}` on the key of host `{}`",
+                                r.name
+                            ));
+                        }
+                        Frame::Hello { .. } => r.link.send(&Envelope {
+                            header: FrameHeader::new(fingerprint, run, host, 0),
+                            frame: Frame::Welcome,
+                        })?,
+                        Frame::Ready if theirs == fingerprint && e.header.run == run => {
+                            *is_ready = true;
+                        }
+                        other => r
+                            .link
+                            .refuse(format!("unexpected frame while joining: {other:?}")),
+                    }
+                }
+            }
+        }
+        Ok(true)
+    }
+
+    /// One tick per generation of the plant, until it stops the run.
+    pub fn run(&mut self) -> Result<()> {
+        while !self.stop.load(Ordering::Relaxed) {
+            let Some(generation) = self
+                .block
+                .wait_generation(self.last_generation, Duration::from_millis(100))
+            else {
+                if !wire::process::alive(self.block.plant_pid()) {
+                    bail!("the plant (pid {}) is gone", self.block.plant_pid());
+                }
+                continue;
+            };
+            self.last_generation = generation;
+            if self.block.is_stopped() {
+                return Ok(());
+            }
+            if let Some(slice) = self.measurements.latest_slice()? {
+                self.tick(&slice)?;
+            }
+            for r in &self.remotes {
+                for j in r.range.clone() {
+                    self.block.complete(j, generation);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Tick k: a `Down` to every remote host, then each one's `Up` onto this host's services.
+    fn tick(&mut self, slice: &[Measurement]) -> Result<()> {
+        let Some(k) = slice.first().map(|m| m.header.tick) else {
+            return Ok(());
+        };
+        let n = self.config.face.supports;
+        let sent = Instant::now();
+        for r in &mut self.remotes {
+            let mut estimates = Vec::new();
+            for j in [r.range.start().checked_sub(1), Some(r.range.end() + 1)]
+                .into_iter()
+                .flatten()
+                .filter(|&j| j < n)
+            {
+                let of_last_tick = match self.local_edges.iter_mut().find(|(i, _)| *i == j) {
+                    Some((_, neighbour)) => match k.checked_sub(1) {
+                        Some(p) => neighbour.estimate_of(p, self.expect)?,
+                        None => None,
+                    },
+                    None => self
+                        .remote_edges
+                        .get(&j)
+                        .filter(|e| Some(e.header.tick) == k.checked_sub(1))
+                        .copied(),
+                };
+                estimates.extend(of_last_tick);
+            }
+            r.link.send(&Envelope {
+                header: FrameHeader::new(
+                    self.expect.fingerprint,
+                    self.expect.run,
+                    r.link.expect.host,
+                    k,
+                ),
+                frame: Frame::Down {
+                    measurements: slice[r.range.clone()].to_vec(),
+                    estimates,
+                },
+            })?;
+        }
+        for r in &mut self.remotes {
+            let deadline = Instant::now() + self.silence;
+            let (commands, estimates) = loop {
+                let Some(e) = r.link.receive_until(deadline)? else {
+                    bail!(
+                        "host `{}` ({}) sent nothing for {} ms at tick {k}: its agent died or the link dropped; its supports {}..={} are lost",
+                        r.name,
+                        r.endpoint,
+                        self.silence.as_millis(),
+                        r.range.start(),
+                        r.range.end()
+                    );
+                };
+                match e.frame {
+                    Frame::Up {
+                        commands,
+                        estimates,
+                    } if e.header.tick == k => break (commands, estimates),
+                    other => r.link.refuse(format!(
+                        "frame of tick {} during tick {k}: {}",
+                        e.header.tick,
+                        frame_kind(&other)
+                    )),
+                }
+            };
+            r.round_trip_us.push(sent.elapsed().as_secs_f64() * 1e6);
+            for c in commands {
+                match (c.header.support as usize)
+                    .checked_sub(*r.range.start())
+                    .and_then(|i| r.commands.get(i))
+                {
+                    Some(sender) => sender.send(c)?,
+                    None => r.link.refuse(format!(
+                        "a command of support {}, not one of host `{}`",
+                        c.header.support, r.name
+                    )),
+                }
+            }
+            for e in estimates {
+                let j = e.header.support as usize;
+                match r.estimates.iter().find(|(i, _)| *i == j) {
+                    Some((_, sender)) => {
+                        sender.send(e)?;
+                        self.remote_edges.insert(j, e);
+                    }
+                    None => r.link.refuse(format!(
+                        "an estimate of support {j}, not an end of host `{}`",
+                        r.name
+                    )),
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Tell every host the run is over, leave the plant's block and write `hosts.json`.
+    pub fn finish(mut self, lost: Option<String>) -> Result<()> {
+        let (fingerprint, run) = (self.expect.fingerprint, self.expect.run);
+        for r in &mut self.remotes {
+            let host = r.link.expect.host;
+            let _ = r.link.send(&Envelope {
+                header: FrameHeader::new(fingerprint, run, host, 0),
+                frame: Frame::Stop,
+            });
+            for j in r.range.clone() {
+                self.block.leave(j);
+            }
+        }
+        let record = Record {
+            transport: "zenoh",
+            hosts: self
+                .remotes
+                .iter_mut()
+                .map(|r| HostRecord {
+                    name: r.name.clone(),
+                    endpoint: r.endpoint.clone(),
+                    supports: [*r.range.start(), *r.range.end()],
+                    counts: r.link.counts.clone(),
+                    round_trip: TickPercentiles::of(&mut r.round_trip_us),
+                })
+                .collect(),
+            lost,
+        };
+        std::fs::create_dir_all(&self.out)
+            .with_context(|| format!("cannot create {}", self.out.display()))?;
+        runtime::rundir::write_json(&self.out, "hosts.json", &record)
+    }
+}
+
+fn frame_kind(frame: &Frame) -> &'static str {
+    match frame {
+        Frame::Hello { .. } => "Hello",
+        Frame::Welcome => "Welcome",
+        Frame::Refused { .. } => "Refused",
+        Frame::Ready => "Ready",
+        Frame::Down { .. } => "Down",
+        Frame::Up { .. } => "Up",
+        Frame::Stop => "Stop",
+    }
+}
+
+/// The gateway from start to end; a lost host is written down before the error is returned.
+pub fn main(args: &GatewayArgs) -> Result<std::process::ExitCode> {
+    let Some(mut gateway) = Gateway::start(args)? else {
+        return Ok(std::process::ExitCode::SUCCESS);
+    };
+    let result = gateway.run();
+    let lost = result.as_ref().err().map(|e| format!("{e:#}"));
+    gateway.finish(lost)?;
+    result.map(|()| std::process::ExitCode::SUCCESS)
+}
