@@ -2,7 +2,8 @@
 # The house rules CI checks beyond fmt and clippy (docs/architecture.md):
 # - no module of a crate imports another in a circle;
 # - no source file is over 450 lines, its tests aside (a trailing #[cfg(test)] module, tests/);
-# - the runtime binaries (package `runtime`) link none of the tools' crates.
+# - the runtime binaries (package `runtime`) link none of the tools' crates, and not Zenoh
+#   (only `longwall-host`, package `host`, does).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -22,3 +23,8 @@ if [ -n "$tools" ]; then
   echo "the runtime links tool crates: $tools"; exit 1
 fi
 echo "the runtime links no tool crate"
+
+if cargo tree -p runtime -e normal --prefix none 2>/dev/null | grep -q -E '^zenoh '; then
+  echo "the runtime (the plant, the supports) links zenoh: only package host may"; exit 1
+fi
+echo "the plant and the supports do not link zenoh"

@@ -8,7 +8,6 @@ use std::ops::RangeInclusive;
 use serde::{Deserialize, Serialize};
 
 use super::error::{ConfigError, invalid};
-use super::schema::Config;
 
 /// One machine of a face.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -26,21 +25,6 @@ pub struct HostSpec {
 impl HostSpec {
     pub fn range(&self) -> RangeInclusive<usize> {
         self.supports[0]..=self.supports[1]
-    }
-}
-
-impl Config {
-    /// The host called `name`, with its place in the list (0 runs the plant).
-    pub fn host(&self, name: &str) -> Option<(usize, &HostSpec)> {
-        self.hosts.iter().enumerate().find(|(_, h)| h.name == name)
-    }
-
-    /// The supports the machine of host `index` runs: all of them on a one-host face.
-    pub fn local_supports(&self, index: usize) -> RangeInclusive<usize> {
-        match self.hosts.get(index) {
-            Some(h) => h.range(),
-            None => 0..=self.face.supports - 1,
-        }
     }
 }
 
@@ -84,28 +68,27 @@ fn check_endpoint(field: &str, endpoint: &str) -> Result<(), ConfigError> {
 }
 
 /// The hosts split the face into consecutive ranges, in order, each support on exactly one.
-pub(super) fn check(c: &Config) -> Result<(), ConfigError> {
-    if c.hosts.is_empty() {
+pub(super) fn check(hosts: &[HostSpec], n: usize) -> Result<(), ConfigError> {
+    if hosts.is_empty() {
         return Ok(());
     }
-    if c.hosts.len() == 1 {
+    if hosts.len() == 1 {
         return Err(invalid(
             "hosts",
             "one host is the default: list two or more, or none",
         ));
     }
-    let n = c.face.supports;
     let mut next = 0;
-    for (i, h) in c.hosts.iter().enumerate() {
+    for (i, h) in hosts.iter().enumerate() {
         check_name(&format!("hosts[{i}].name"), &h.name)?;
         check_endpoint(&format!("hosts[{i}].endpoint"), &h.endpoint)?;
-        if let Some(j) = c.hosts[..i].iter().position(|o| o.name == h.name) {
+        if let Some(j) = hosts[..i].iter().position(|o| o.name == h.name) {
             return Err(invalid(
                 &format!("hosts[{i}].name"),
                 format!("`{}` is already the name of hosts[{j}]", h.name),
             ));
         }
-        if let Some(j) = c.hosts[..i].iter().position(|o| o.endpoint == h.endpoint) {
+        if let Some(j) = hosts[..i].iter().position(|o| o.endpoint == h.endpoint) {
             return Err(invalid(
                 &format!("hosts[{i}].endpoint"),
                 format!("`{}` is already the endpoint of hosts[{j}]", h.endpoint),
@@ -148,6 +131,7 @@ pub(super) fn check(c: &Config) -> Result<(), ConfigError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::Config;
     use crate::presets;
 
     fn two_hosts(a: [usize; 2], b: [usize; 2]) -> Config {

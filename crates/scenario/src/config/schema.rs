@@ -96,3 +96,18 @@ impl Config {
         self.controller.tuning = name;
     }
 }
+
+impl Config {
+    /// The host called `name`, with its place in the list (0 runs the plant).
+    pub fn host(&self, name: &str) -> Option<(usize, &HostSpec)> {
+        self.hosts.iter().enumerate().find(|(_, h)| h.name == name)
+    }
+
+    /// The supports the machine of host `index` runs: all of them on a one-host face.
+    pub fn local_supports(&self, index: usize) -> std::ops::RangeInclusive<usize> {
+        match self.hosts.get(index) {
+            Some(h) => h.range(),
+            None => 0..=self.face.supports - 1,
+        }
+    }
+}

@@ -23,7 +23,7 @@ impl Config {
         check_disturbance(c)?;
         super::validate_controller::check_controller(c)?;
         check_runtime(c)?;
-        super::hosts::check(c)?;
+        super::hosts::check(&c.hosts, c.face.supports)?;
 
         let canonical = self.to_toml();
         let digest = Sha256::digest(canonical.as_bytes());
