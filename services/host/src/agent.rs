@@ -52,6 +52,14 @@ pub fn silence_limit(liveness: Duration) -> Duration {
     liveness * 3
 }
 
+/// How long the agent waits for a silent support of its own before it answers without it.
+/// The plant waits `liveness` for the gateway's slots (all of this host's supports at once), so
+/// the agent must answer first, with a fifth of the timeout left for the link's round trip:
+/// otherwise one dead support here would cost its 19 live neighbours a tick in the safe state.
+pub fn support_wait(liveness: Duration) -> Duration {
+    liveness * 4 / 5
+}
+
 /// A host agent whose supports have all joined.
 pub struct Agent {
     name: String,
@@ -67,7 +75,7 @@ pub struct Agent {
     /// The supports just beyond the range, whose estimates this agent publishes locally.
     beyond: Vec<(usize, EstimateSender)>,
     live: Vec<bool>,
-    liveness: Duration,
+    support_wait: Duration,
     silence: Duration,
     link_delay: Duration,
     stop: Arc<AtomicBool>,
@@ -197,7 +205,7 @@ impl Agent {
             commands,
             edges,
             beyond,
-            liveness,
+            support_wait: support_wait(liveness),
             silence: silence_limit(liveness),
             link_delay: Duration::from_micros(args.link_delay_us),
             stop,

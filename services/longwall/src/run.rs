@@ -93,7 +93,7 @@ pub fn host(args: &HostArgs) -> Result<ExitCode> {
     }
     if !outcome.agent_status.success() {
         bail!(
-            "host {}: its agent ended with {} (its reason is above)",
+            "host {}: its agent ended with {}",
             args.name,
             outcome.agent_status
         );

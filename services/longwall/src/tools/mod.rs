@@ -2,4 +2,5 @@
 //! benchmarks and the report.
 
 pub mod bench;
+pub mod netns;
 pub mod report;

@@ -421,6 +421,11 @@ impl Support {
         ));
         let _ = self.commands.send(Command::stopping(header));
         self.block.leave(self.id);
+        tracing::info!(
+            support = self.id,
+            tick,
+            "safe state published (valve centred); left the face"
+        );
     }
 }
 

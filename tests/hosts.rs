@@ -1,0 +1,311 @@
+//! A face across two hosts: two network namespaces joined by a veth pair, made and removed by
+//! each test (skipped, saying why, where namespaces cannot be made). Host `a` runs the plant,
+//! its gateway and supports 0..=19 under `longwall run`; host `b` runs its agent and supports
+//! 20..=39 under `longwall host`. Each host has its own iceoryx2 prefix (face `F` and `F-b`),
+//! and the Zenoh traffic crosses only the veth pair.
+
+mod common;
+
+use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::process::{Child, ExitStatus, Stdio};
+use std::sync::Mutex;
+use std::time::Duration;
+
+use common::*;
+use longwall::tools::netns::{NetnsPair, Side};
+use scenario::config::HostSpec;
+
+/// One face across hosts at a time: each is 40 processes and more on two cores.
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+const SUPPORTS: usize = 40;
+
+/// Two hosts, their config, and the processes started on them; dropping it stops them and
+/// removes what they left (the namespaces go with the pair).
+struct TwoHosts {
+    face: String,
+    dir: PathBuf,
+    config: PathBuf,
+    children: Vec<Child>,
+    pair: NetnsPair,
+}
+
+impl TwoHosts {
+    /// None (and a message) where network namespaces cannot be made.
+    fn new(test: &str, tag: u8, duration_s: f64) -> Option<Self> {
+        let pid = std::process::id();
+        let pair = match NetnsPair::create(
+            &format!("lw{}{tag}", pid % 100_000),
+            200 + tag,
+            (pid % 250) as u8,
+        ) {
+            Ok(p) => p,
+            Err(e) => {
+                eprintln!("SKIPPED {test}: network namespaces cannot be made here ({e:#})");
+                return None;
+            }
+        };
+        let face = face_name(test);
+        let dir = scratch(&face);
+        let mut c = scenario::presets::face();
+        c.face.supports = SUPPORTS;
+        c.timing.duration_s = duration_s;
+        c.runtime.liveness_ms = 500;
+        c.hosts = [("a", Side::A, [0, 19]), ("b", Side::B, [20, 39])]
+            .map(|(name, side, supports)| HostSpec {
+                name: name.into(),
+                endpoint: format!("tcp/{}:7447", pair.address(side)),
+                supports,
+            })
+            .to_vec();
+        let config = dir.join("face.toml");
+        std::fs::write(&config, c.validate().expect("valid").to_toml()).expect("config");
+        Some(Self {
+            face,
+            dir,
+            config,
+            children: Vec::new(),
+            pair,
+        })
+    }
+
+    fn path(&self, name: &str) -> PathBuf {
+        self.dir.join(name)
+    }
+
+    /// Start `longwall ARGS` in `side`'s namespace, its stderr into `<log>.err`.
+    fn start(&mut self, side: Side, args: &[&str], log: &str) -> usize {
+        let err = File::create(self.path(&format!("{log}.err"))).expect("log file");
+        let child = self
+            .pair
+            .command(side, LONGWALL)
+            .args(args)
+            .env("RUST_LOG", "warn,runtime::support=info")
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(err)
+            .spawn()
+            .expect("spawn longwall");
+        self.children.push(child);
+        self.children.len() - 1
+    }
+
+    /// Host b: `longwall host` with `extra` options.
+    fn start_b(&mut self, extra: &[&str]) -> usize {
+        let (config, out, face) = (self.config.clone(), self.path("b"), self.face.clone());
+        let mut args = vec![
+            "host",
+            config.to_str().expect("utf8"),
+            "--name",
+            "b",
+            "--face",
+            &face,
+            "--quiet",
+            "--out",
+            out.to_str().expect("utf8"),
+        ];
+        args.extend_from_slice(extra);
+        self.start(Side::B, &args, "b")
+    }
+
+    /// Host a: `longwall run`.
+    fn start_a(&mut self) -> usize {
+        let (config, out) = (self.config.clone(), self.path("a"));
+        let face = self.face.clone();
+        self.start(
+            Side::A,
+            &[
+                "run",
+                config.to_str().expect("utf8"),
+                "--face",
+                &face,
+                "--quiet",
+                "--out",
+                out.to_str().expect("utf8"),
+            ],
+            "a",
+        )
+    }
+
+    fn wait(&mut self, i: usize, what: &str) -> ExitStatus {
+        wait_with_watchdog(&mut self.children[i], Duration::from_secs(240), what)
+    }
+
+    fn log(&self, name: &str) -> String {
+        std::fs::read_to_string(self.path(&format!("{name}.err"))).unwrap_or_default()
+    }
+
+    /// Until the face has run `ticks` ticks (host b's block says so).
+    fn wait_ticks(&self, ticks: u32) {
+        let local = wire::FaceName::new(&format!("{}-b", self.face)).expect("face name");
+        wait_until(Duration::from_secs(120), "the face to tick", || {
+            wire::LockstepBlock::open(&local).is_ok_and(|b| b.generation() > ticks)
+        });
+    }
+
+    fn assert_clean(&self) {
+        assert_clean(&self.face);
+        assert_clean(&format!("{}-b", self.face));
+    }
+}
+
+impl Drop for TwoHosts {
+    fn drop(&mut self) {
+        for c in &mut self.children {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+        for face in [self.face.clone(), format!("{}-b", self.face)] {
+            let _ = std::process::Command::new(LONGWALL)
+                .args(["cleanup", &face])
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .status();
+        }
+    }
+}
+
+fn hosts_json(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("hosts.json")).expect("hosts.json"))
+        .expect("JSON")
+}
+
+/// The supports of host b that said they published the safe state.
+fn safe_supports(log: &str) -> std::collections::BTreeSet<usize> {
+    log.lines()
+        .filter(|l| l.contains("safe state published"))
+        .filter_map(|l| {
+            let rest = &l[l.find("support=")? + "support=".len()..];
+            rest.split(|c: char| !c.is_ascii_digit())
+                .next()?
+                .parse()
+                .ok()
+        })
+        .collect()
+}
+
+#[test]
+fn a_face_across_two_namespaces_equals_sim_bit_for_bit() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(mut t) = TwoHosts::new("hosts-equal", 1, 6.0) else {
+        return;
+    };
+    let b = t.start_b(&[]);
+    let a = t.start_a();
+    let status = t.wait(a, "host a");
+    assert!(status.success(), "host a: {status}\n{}", t.log("a"));
+    let status = t.wait(b, "host b");
+    assert!(status.success(), "host b: {status}\n{}", t.log("b"));
+    let sim = t.path("sim");
+    let (status, err) = run_to_end(
+        &[
+            "sim",
+            t.config.to_str().expect("utf8"),
+            "--quiet",
+            "--out",
+            sim.to_str().expect("utf8"),
+        ],
+        Duration::from_secs(120),
+    );
+    assert!(status.success(), "sim: {err}");
+    let (s, r) = (summary(&sim), summary(&t.path("a")));
+    assert_eq!(r["complete"], true);
+    assert_eq!(s["ticks"], r["ticks"]);
+    assert_eq!(s["trace_sha256"], r["trace_sha256"], "the traces differ");
+    let sim_trace = std::fs::read(sim.join("trace.csv")).expect("sim trace");
+    let run_trace = std::fs::read(t.path("a").join("trace.csv")).expect("run trace");
+    assert!(sim_trace == run_trace, "trace.csv differs from sim's");
+    // Every tick crossed: one Down and one Up each, none refused.
+    let h = &hosts_json(&t.path("a"))["hosts"][0];
+    assert_eq!(h["name"], "b");
+    assert_eq!(h["rejected"], 0);
+    assert_eq!(h["round_trip"]["samples"], r["ticks"]);
+    assert_eq!(r["faults"]["missed_commands"], 0);
+    t.assert_clean();
+}
+
+#[test]
+fn a_support_killed_on_the_remote_host_is_restarted_there() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(mut t) = TwoHosts::new("hosts-kill", 2, 6.0) else {
+        return;
+    };
+    let b = t.start_b(&["--kill", "27@2"]);
+    let a = t.start_a();
+    let status = t.wait(a, "host a");
+    assert!(status.success(), "host a: {status}\n{}", t.log("a"));
+    let status = t.wait(b, "host b");
+    assert!(status.success(), "host b: {status}\n{}", t.log("b"));
+    let record: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(t.path("b").join("supervisor.json")).expect("supervisor.json"),
+    )
+    .expect("JSON");
+    assert_eq!(record["kills_injected"][0][0], 27);
+    assert!(record["restarts"].as_u64() >= Some(1), "{record}");
+    let r = summary(&t.path("a"));
+    assert_eq!(r["complete"], true);
+    let resumed = r["faults"]["resumed"].as_array().expect("resumed");
+    assert!(
+        resumed.iter().any(|x| x["support"] == 27),
+        "the plant saw support 27 come back: {resumed:?}"
+    );
+    t.assert_clean();
+}
+
+#[test]
+fn a_killed_host_agent_stops_the_run_naming_the_host() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(mut t) = TwoHosts::new("hosts-agent", 3, 60.0) else {
+        return;
+    };
+    let b = t.start_b(&[]);
+    let a = t.start_a();
+    t.wait_ticks(300);
+    sigkill_matching(&format!("longwall-host agent .*--face {} ", t.face));
+    let status = t.wait(a, "host a");
+    assert!(!status.success(), "host a must fail when host b is lost");
+    let log_a = t.log("a");
+    assert!(
+        log_a.contains("host `b`") && log_a.contains("lost"),
+        "the error names the host: {log_a}"
+    );
+    let status = t.wait(b, "host b");
+    assert!(!status.success(), "host b must fail without its agent");
+    let safe = safe_supports(&t.log("b"));
+    assert_eq!(
+        safe,
+        (20..40).collect(),
+        "every support of host b published the safe state"
+    );
+    assert!(
+        hosts_json(&t.path("a"))["lost"]
+            .as_str()
+            .is_some_and(|s| s.contains("host `b`"))
+    );
+    t.assert_clean();
+}
+
+#[test]
+fn a_dropped_link_stops_both_hosts() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(mut t) = TwoHosts::new("hosts-link", 4, 60.0) else {
+        return;
+    };
+    let b = t.start_b(&[]);
+    let a = t.start_a();
+    t.wait_ticks(300);
+    t.pair.link_down(Side::A).expect("veth down");
+    let status = t.wait(a, "host a");
+    assert!(!status.success(), "host a must fail when the link drops");
+    assert!(t.log("a").contains("host `b`"), "{}", t.log("a"));
+    let status = t.wait(b, "host b");
+    assert!(!status.success(), "host b must fail when the link drops");
+    let log_b = t.log("b");
+    assert!(
+        log_b.contains("no frame from the plant's host `a`"),
+        "{log_b}"
+    );
+    assert_eq!(safe_supports(&log_b), (20..40).collect());
+    t.assert_clean();
+}
