@@ -28,46 +28,73 @@ struct TwoHosts {
     dir: PathBuf,
     config: PathBuf,
     children: Vec<Child>,
-    pair: NetnsPair,
+    /// None: both hosts on this machine's loopback.
+    pair: Option<NetnsPair>,
 }
 
 impl TwoHosts {
     /// None (and a message) where network namespaces cannot be made.
     fn new(test: &str, tag: u8, duration_s: f64) -> Option<Self> {
         let pid = std::process::id();
-        let pair = match NetnsPair::create(
+        match NetnsPair::create(
             &format!("lw{}{tag}", pid % 100_000),
             200 + tag,
             (pid % 250) as u8,
         ) {
-            Ok(p) => p,
+            Ok(pair) => Some(Self::with(test, Some(pair), duration_s, 0)),
             Err(e) => {
                 eprintln!("SKIPPED {test}: network namespaces cannot be made here ({e:#})");
-                return None;
+                None
             }
-        };
+        }
+    }
+
+    /// Both hosts on loopback, on ports from `port`; the config's seed moved by `seed_offset`.
+    fn on_loopback(test: &str, duration_s: f64, seed_offset: u64) -> Self {
+        Self::with(test, None, duration_s, seed_offset)
+    }
+
+    fn with(test: &str, pair: Option<NetnsPair>, duration_s: f64, seed_offset: u64) -> Self {
         let face = face_name(test);
         let dir = scratch(&face);
+        let port = 30_000 + (std::process::id() % 15_000) as u16 * 2;
+        let endpoint = |side: Side| match &pair {
+            Some(p) => format!("tcp/{}:7447", p.address(side)),
+            None => format!("tcp/127.0.0.1:{}", port + u16::from(side == Side::B)),
+        };
+        let mut this = Self {
+            config: dir.join("face.toml"),
+            face,
+            dir,
+            children: Vec::new(),
+            pair: None,
+        };
+        let c = this.config_with(
+            duration_s,
+            seed_offset,
+            [endpoint(Side::A), endpoint(Side::B)],
+        );
+        std::fs::write(&this.config, c).expect("config");
+        this.pair = pair;
+        this
+    }
+
+    /// The face's config as TOML.
+    fn config_with(&self, duration_s: f64, seed_offset: u64, endpoints: [String; 2]) -> String {
         let mut c = scenario::presets::face();
         c.face.supports = SUPPORTS;
         c.timing.duration_s = duration_s;
         c.runtime.liveness_ms = 500;
-        c.hosts = [("a", Side::A, [0, 19]), ("b", Side::B, [20, 39])]
-            .map(|(name, side, supports)| HostSpec {
+        c.seed += seed_offset;
+        let [a, b] = endpoints;
+        c.hosts = [("a", a, [0, 19]), ("b", b, [20, 39])]
+            .map(|(name, endpoint, supports)| HostSpec {
                 name: name.into(),
-                endpoint: format!("tcp/{}:7447", pair.address(side)),
+                endpoint,
                 supports,
             })
             .to_vec();
-        let config = dir.join("face.toml");
-        std::fs::write(&config, c.validate().expect("valid").to_toml()).expect("config");
-        Some(Self {
-            face,
-            dir,
-            config,
-            children: Vec::new(),
-            pair,
-        })
+        c.validate().expect("valid").to_toml()
     }
 
     fn path(&self, name: &str) -> PathBuf {
@@ -77,9 +104,11 @@ impl TwoHosts {
     /// Start `longwall ARGS` in `side`'s namespace, its stderr into `<log>.err`.
     fn start(&mut self, side: Side, args: &[&str], log: &str) -> usize {
         let err = File::create(self.path(&format!("{log}.err"))).expect("log file");
-        let child = self
-            .pair
-            .command(side, LONGWALL)
+        let mut command = match &self.pair {
+            Some(pair) => pair.command(side, LONGWALL),
+            None => std::process::Command::new(LONGWALL),
+        };
+        let child = command
             .args(args)
             .env("RUST_LOG", "warn,runtime::support=info")
             .stdin(Stdio::null())
@@ -93,7 +122,13 @@ impl TwoHosts {
 
     /// Host b: `longwall host` with `extra` options.
     fn start_b(&mut self, extra: &[&str]) -> usize {
-        let (config, out, face) = (self.config.clone(), self.path("b"), self.face.clone());
+        let config = self.config.clone();
+        self.start_b_with(&config, extra)
+    }
+
+    /// Host b with a config file of its own.
+    fn start_b_with(&mut self, config: &Path, extra: &[&str]) -> usize {
+        let (config, out, face) = (config.to_path_buf(), self.path("b"), self.face.clone());
         let mut args = vec![
             "host",
             config.to_str().expect("utf8"),
@@ -295,7 +330,11 @@ fn a_dropped_link_stops_both_hosts() {
     let b = t.start_b(&[]);
     let a = t.start_a();
     t.wait_ticks(300);
-    t.pair.link_down(Side::A).expect("veth down");
+    t.pair
+        .as_ref()
+        .expect("namespaces")
+        .link_down(Side::A)
+        .expect("veth down");
     let status = t.wait(a, "host a");
     assert!(!status.success(), "host a must fail when the link drops");
     assert!(t.log("a").contains("host `b`"), "{}", t.log("a"));
@@ -307,5 +346,47 @@ fn a_dropped_link_stops_both_hosts() {
         "{log_b}"
     );
     assert_eq!(safe_supports(&log_b), (20..40).collect());
+    t.assert_clean();
+}
+
+#[test]
+fn a_host_of_another_config_is_refused_and_counted() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let mut t = TwoHosts::on_loopback("hosts-foreign", 2.0, 0);
+    let a = t.start_a();
+    // The same face, but another seed: another fingerprint.
+    let foreign = t.path("foreign.toml");
+    let text = std::fs::read_to_string(&t.config).expect("config");
+    let seed_line = text
+        .lines()
+        .find(|l| l.starts_with("seed = "))
+        .expect("seed");
+    let seed: u64 = seed_line["seed = ".len()..].parse().expect("seed");
+    std::fs::write(
+        &foreign,
+        text.replace(seed_line, &format!("seed = {}", seed + 1)),
+    )
+    .expect("foreign config");
+    let b = t.start_b_with(&foreign, &[]);
+    let status = t.wait(b, "the foreign host b");
+    assert!(
+        !status.success(),
+        "a host of another config must be refused"
+    );
+    let log_b = t.log("b");
+    assert!(
+        log_b.contains("refused host `b`") && log_b.contains("fingerprint"),
+        "{log_b}"
+    );
+    // The right host still joins the waiting face, which then runs to its end.
+    let b = t.start_b(&["--force"]);
+    let status = t.wait(a, "host a");
+    assert!(status.success(), "host a: {status}\n{}", t.log("a"));
+    assert!(t.wait(b, "host b").success());
+    let h = &hosts_json(&t.path("a"))["hosts"][0];
+    assert!(
+        h["rejected"].as_u64() >= Some(1),
+        "the refusal is counted: {h}"
+    );
     t.assert_clean();
 }

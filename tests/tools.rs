@@ -112,6 +112,57 @@ fn latency_bench_writes_its_report() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
+/// `longwall bench hosts` (the loopback row only, short) writes one row per link with its
+/// round trip, the single host beside it, and leaves both hosts' faces clean.
+#[test]
+fn hosts_bench_writes_its_report() {
+    let face = face_name("hostsbench");
+    let dir = scratch(&face);
+    let (pid, report) = run_bench(
+        &[
+            "hosts",
+            "--supports",
+            "4",
+            "--ticks",
+            "300",
+            "--links",
+            "loopback",
+        ],
+        &dir,
+    );
+    assert_eq!(report["bench"], "hosts");
+    let rows = report["results"].as_array().expect("results");
+    assert_eq!(rows.len(), 2, "{rows:?}");
+    assert_eq!(rows[0]["link"], "single");
+    assert_eq!(rows[0]["overhead_us_per_tick"], 0.0);
+    let r = &rows[1];
+    assert_eq!(
+        (r["link"].as_str(), r["transport"].as_str()),
+        (Some("loopback"), Some("zenoh"))
+    );
+    assert_eq!(r["hosts"], 2);
+    assert_eq!(
+        r["round_trip"]["samples"], 300,
+        "one round trip per tick: {r}"
+    );
+    for key in ["p50_us", "p99_us", "p999_us", "max_us"] {
+        assert!(
+            r["round_trip"][key].as_f64().is_some_and(|x| x > 0.0),
+            "{key}: {r}"
+        );
+    }
+    assert!(r["overhead_us_per_tick"].is_number());
+    assert_eq!(r["rejected_frames"], 0);
+    for f in [
+        format!("bh{pid}-single"),
+        format!("bh{pid}-loopback"),
+        format!("bh{pid}-loopback-b"),
+    ] {
+        assert_clean(&f);
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
 /// The Python monitor (examples/python/monitor.py, the `iceoryx2` package 0.10.0) reads real
 /// estimates of a running face: ticks that advance and positions on the push.
 #[test]

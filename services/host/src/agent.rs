@@ -287,7 +287,8 @@ impl Agent {
             .collect();
         let generation = self.block.begin_tick(waiting.len());
         if let DoneOutcome::Missing(lost) =
-            self.block.wait_done(generation, &waiting, self.support_wait)
+            self.block
+                .wait_done(generation, &waiting, self.support_wait)
         {
             for j in lost {
                 tracing::warn!(

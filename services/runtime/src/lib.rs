@@ -21,14 +21,15 @@ pub mod supervisor;
 pub mod support;
 pub mod ticks;
 
-/// Logging for every binary: `RUST_LOG` sets the level (default: warnings), to stderr, with
-/// colours only when stderr is a terminal.
+/// Logging for every binary: `RUST_LOG` sets the level (default: warnings, and only errors of
+/// Zenoh's own, whose start-up warnings are routine), to stderr, with colours only when stderr
+/// is a terminal.
 pub fn init_logging() {
     use std::io::IsTerminal;
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn,zenoh=error")),
         )
         .with_ansi(std::io::stderr().is_terminal())
         .with_writer(std::io::stderr)

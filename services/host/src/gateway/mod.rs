@@ -398,8 +398,21 @@ fn frame_kind(frame: &Frame) -> &'static str {
 
 /// The gateway from start to end; a lost host is written down before the error is returned.
 pub fn main(args: &GatewayArgs) -> Result<std::process::ExitCode> {
-    let Some(mut gateway) = Gateway::start(args)? else {
-        return Ok(std::process::ExitCode::SUCCESS);
+    let mut gateway = match Gateway::start(args) {
+        Ok(Some(g)) => g,
+        Ok(None) => return Ok(std::process::ExitCode::SUCCESS),
+        Err(e) => {
+            // `longwall run` reports the reason from here.
+            let record = Record {
+                transport: "zenoh",
+                hosts: Vec::new(),
+                lost: Some(format!("{e:#}")),
+            };
+            if std::fs::create_dir_all(&args.out).is_ok() {
+                let _ = runtime::rundir::write_json(&args.out, "hosts.json", &record);
+            }
+            return Err(e);
+        }
     };
     let result = gateway.run();
     let lost = result.as_ref().err().map(|e| format!("{e:#}"));

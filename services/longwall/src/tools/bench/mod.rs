@@ -3,10 +3,12 @@
 //! - [`lockstep`]: ticks per second of the lockstep loop with N support processes, against
 //!   the in-process engine (the lower bound) and the same loop over Unix sockets;
 //! - [`realtime`]: a face on the wall clock: deadline misses, loop latency, command age;
-//! - [`latency`]: one exchange plant → support → plant, the wire against a Unix socket.
+//! - [`latency`]: one exchange plant → support → plant, the wire against a Unix socket;
+//! - [`hosts`]: a face split over two hosts (Zenoh between them) against one host.
 
 mod common;
 pub mod floor;
+pub mod hosts;
 pub mod latency;
 pub mod lockstep;
 pub mod realtime;
@@ -25,6 +27,8 @@ pub enum BenchCommand {
     Realtime(realtime::RealtimeArgs),
     /// One exchange plant → support → plant: the project's wire against a Unix socket.
     Latency(latency::LatencyArgs),
+    /// A face over two hosts (loopback, network namespaces, delay, loss) against one host.
+    Hosts(hosts::HostsArgs),
     /// The far side of `bench latency` (started by it).
     #[command(hide = true)]
     LatencyPeer(latency::PeerArgs),
@@ -41,6 +45,7 @@ pub fn run(command: &BenchCommand) -> Result<ExitCode> {
         BenchCommand::Lockstep(args) => lockstep::run(args),
         BenchCommand::Realtime(args) => realtime::run(args),
         BenchCommand::Latency(args) => latency::run(args),
+        BenchCommand::Hosts(args) => hosts::run(args),
         BenchCommand::LatencyPeer(args) => latency::peer(args),
         BenchCommand::LockstepUdsPeer(args) => uds::peer(args),
         BenchCommand::LockstepFloorPeer(args) => floor::peer(args),
