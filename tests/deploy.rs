@@ -37,6 +37,17 @@ fn deploy_files_are_in_sync_and_valid() {
             "deploy/presets/{name}.toml is stale: `longwall preset {name} > deploy/presets/{name}.toml`"
         );
     }
+    // The face across hosts: the 40-support face, split in two halves.
+    let two = std::fs::read_to_string(root.join("deploy/hosts/two-hosts.toml")).expect("two-hosts");
+    let two = scenario::Config::from_toml(&two)
+        .expect("two-hosts.toml parses")
+        .validate()
+        .expect("two-hosts.toml is valid");
+    assert_eq!(two.face.supports, 40);
+    assert_eq!(
+        two.hosts.iter().map(|h| h.supports).collect::<Vec<_>>(),
+        [[0, 19], [20, 39]]
+    );
     let units = std::env::temp_dir().join(format!("longwall-units-{}", std::process::id()));
     std::fs::create_dir_all(&units).expect("dir");
     let bin_dir = Path::new(LONGWALL)

@@ -76,6 +76,30 @@ pub fn set_batch_scheduling() -> std::io::Result<()> {
     }
 }
 
+/// Put the calling thread under SCHED_IDLE: it runs only on a core nothing else wants (a
+/// support's checkpoint writer in real time, away from the tick).
+pub fn set_idle_scheduling() -> std::io::Result<()> {
+    let param = libc::sched_param { sched_priority: 0 };
+    // SAFETY: sched_setscheduler on the calling thread (pid 0) with a valid sched_param for
+    // SCHED_IDLE (priority must be 0).
+    if unsafe { libc::sched_setscheduler(0, libc::SCHED_IDLE, &param) } == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
+}
+
+/// Lock every page of this process into memory, now and later: a real-time tick never waits
+/// for a page fault.
+pub fn lock_memory() -> std::io::Result<()> {
+    // SAFETY: mlockall with valid flags; it touches no memory of ours.
+    if unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) } == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
+}
+
 /// CLOCK_MONOTONIC in nanoseconds: one clock for every process of the machine, so a benchmark
 /// can carry a send time to another process.
 pub fn monotonic_ns() -> u64 {

@@ -17,7 +17,9 @@ use crate::rundir::TraceWriter;
 pub enum Pace {
     /// Each tick as soon as the last is done (lockstep, and the in-process engine).
     AsFast,
-    /// Tick k starts at k·period after the loop starts; a loop that is late starts at once.
+    /// Tick k ≥ 1 starts (k − 1)·period after tick 0 has ended; a loop that is late starts at
+    /// once. Tick 0 is the face's first exchange, in which every process makes its first
+    /// connections: it is not on the clock (the plant waits for every support in it).
     WallClock { period: Duration },
 }
 
@@ -48,10 +50,15 @@ pub fn run<S: Supports<Error = anyhow::Error>>(
     let mut tick_us = Vec::with_capacity(engine.config().ticks().min(10_000_000) as usize);
     let mut overruns = 0;
     let started = Instant::now();
+    // Wall-clock pace: when tick 0 would have started had it been on the clock.
+    let mut clock_zero: Option<Instant> = None;
     while !engine.is_done() && !stop.load(Ordering::Relaxed) {
         let k = engine.tick();
-        if let Pace::WallClock { period } = pace {
-            let due = started + period * k as u32;
+        if let Pace::WallClock { period } = pace
+            && k > 0
+        {
+            let zero = *clock_zero.get_or_insert_with(|| Instant::now() - period);
+            let due = zero + period * k as u32;
             let now = Instant::now();
             if due > now {
                 std::thread::sleep(due - now);

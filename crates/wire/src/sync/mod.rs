@@ -33,7 +33,9 @@ struct Header {
     stop: AtomicU32,
     /// The run id the plant drew; supports and monitors learn it here.
     run: AtomicU64,
-    _line0: [u8; 24],
+    /// 1 when the plant runs on the wall clock: supports then ask for real-time scheduling.
+    realtime: AtomicU32,
+    _line0: [u8; 20],
     /// Futex word the supports wait on: bumped once per tick.
     generation: AtomicU32,
     _gap: u32,
@@ -276,6 +278,15 @@ impl LockstepBlock {
 
     pub fn plant_pid(&self) -> u32 {
         self.header().plant_pid.load(Ordering::Relaxed)
+    }
+
+    /// The plant runs on the wall clock (set before the supports join).
+    pub fn set_realtime(&self) {
+        self.header().realtime.store(1, Ordering::Release);
+    }
+
+    pub fn is_realtime(&self) -> bool {
+        self.header().realtime.load(Ordering::Acquire) != 0
     }
 
     pub fn is_stopped(&self) -> bool {

@@ -32,6 +32,8 @@ pub enum Waiting {
     Realtime {
         period: Duration,
         stale_after_ticks: u64,
+        /// How long tick 0 (not on the clock) waits for a silent support.
+        liveness: Duration,
     },
 }
 
@@ -126,8 +128,19 @@ impl WireSupports {
     /// Wait for the supports of `generation`; in lockstep, mark the silent ones lost.
     fn wait(&mut self, generation: u32, tick: u64, published: Instant) {
         match self.waiting {
+            // Tick 0, the face's first exchange, is not on the clock (`ticks::Pace`): it waits
+            // for every support as in lockstep, and the clock starts from its end.
+            Waiting::Realtime { liveness, .. } if tick == 0 => {
+                if let DoneOutcome::Missing(lost) =
+                    self.block
+                        .wait_done_spinning(generation, &self.wait_list, liveness, self.spin)
+                {
+                    tracing::warn!(?lost, "supports silent in the first tick");
+                }
+            }
             Waiting::Realtime { period, .. } => {
-                let start = *self.started.get_or_insert(published);
+                // Tick 1 starts one period after the clock's zero, as the loop paces it.
+                let start = *self.started.get_or_insert(published - period);
                 let next = start + period * (tick as u32 + 1);
                 let budget = next
                     .saturating_duration_since(Instant::now())

@@ -57,6 +57,9 @@ pub struct PlantArgs {
     pub command: Option<String>,
 }
 
+/// The plant's SCHED_FIFO priority in real time; the supports run below it.
+pub const PLANT_FIFO_PRIORITY: i32 = 10;
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Mode {
     Lockstep,
@@ -133,6 +136,9 @@ impl Plant {
             .map(|j| services.command_receiver(j))
             .collect::<Result<Vec<_>, _>>()?;
         let block = LockstepBlock::create(&face, n, config.fingerprint(), run)?;
+        if args.mode == Mode::Realtime {
+            block.set_realtime();
+        }
         let description = services.description_sender()?;
         description.send(FaceDescription::new(
             n,
@@ -169,6 +175,7 @@ impl Plant {
                 period: Duration::from_secs_f64(config.timing.dt_control_s),
                 stale_after_ticks: (liveness.as_secs_f64() / config.timing.dt_control_s).ceil()
                     as u64,
+                liveness,
             },
         };
         let supports = WireSupports::new(
@@ -206,8 +213,13 @@ impl Plant {
             Mode::Realtime => {
                 // On the wall clock the plant must start each tick on time, whatever the
                 // supports do.
-                match wire::process::set_fifo_scheduling(10) {
-                    Ok(()) => tracing::info!("real time: plant under SCHED_FIFO"),
+                match wire::process::set_fifo_scheduling(PLANT_FIFO_PRIORITY) {
+                    Ok(()) => {
+                        tracing::info!("real time: plant under SCHED_FIFO");
+                        if let Err(e) = wire::process::lock_memory() {
+                            tracing::debug!("mlockall refused: {e}");
+                        }
+                    }
                     Err(e) => tracing::warn!(
                         "real time: SCHED_FIFO refused ({e}); ticks may start late under load"
                     ),

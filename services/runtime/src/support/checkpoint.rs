@@ -41,30 +41,53 @@ pub(super) fn load(path: &Path, owner: Owner, id: usize) -> Option<Checkpoint> {
     }
 }
 
-/// Write a checkpoint atomically: to a temporary file, fsync, rename over the old one.
+/// Write a checkpoint atomically: to a temporary file, then renamed over the old one, so a
+/// restarted support reads the old checkpoint or the new one, never half of one.
+///
+/// No fsync: a checkpoint serves restarts within its run, and what the page cache holds
+/// survives any process of the run; only a crash of the machine loses it, and that ends the
+/// run the checkpoint belongs to. (An fsync per checkpoint also cost real-time faces their
+/// deadlines: on this kind of virtual machine the journal commit it forces stalls the cores
+/// for up to a few hundred µs, whatever the writing thread's priority.)
 fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     use std::io::Write;
     let tmp = path.with_extension("ckpt.tmp");
     let mut f = std::fs::File::create(&tmp)?;
     f.write_all(bytes)?;
-    f.sync_all()?;
+    drop(f);
     std::fs::rename(&tmp, path)
 }
 
-/// The checkpoint thread's mailbox. If the disk falls behind, the newest checkpoint waits and
-/// older ones are skipped.
+/// A controller's state as of one tick, on its way to the checkpoint thread.
+#[derive(Debug)]
+pub(super) struct Snapshot {
+    pub controller: Box<control::AnyController>,
+    pub tick: u64,
+    pub owner: Owner,
+}
+
+/// The checkpoint thread's mailbox: it encodes and writes, so the tick only copies the state.
+/// If the disk falls behind, the newest checkpoint waits and older ones are skipped.
 #[derive(Debug)]
 pub(super) struct Writer {
-    tx: std::sync::mpsc::SyncSender<Vec<u8>>,
+    tx: std::sync::mpsc::SyncSender<Snapshot>,
 }
 
 impl Writer {
-    pub(super) fn spawn(path: PathBuf, id: usize) -> Self {
-        let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<u8>>(1);
+    /// In real time the thread runs at idle priority: a checkpoint waits for a free core
+    /// rather than take one from a tick (it inherits the support's SCHED_FIFO otherwise).
+    pub(super) fn spawn(path: PathBuf, id: usize, realtime: bool) -> Self {
+        let (tx, rx) = std::sync::mpsc::sync_channel::<Snapshot>(1);
         std::thread::spawn(move || {
+            if realtime && let Err(e) = wire::process::set_idle_scheduling() {
+                tracing::debug!(support = id, "SCHED_IDLE refused for checkpoints: {e}");
+            }
             let mut warned = false;
-            for bytes in rx {
-                if let Err(e) = write_atomically(&path, &bytes)
+            for s in rx {
+                let written = engine::checkpoint::encode(&s.controller, s.tick, s.owner)
+                    .map_err(|e| std::io::Error::other(e.to_string()))
+                    .and_then(|bytes| write_atomically(&path, &bytes));
+                if let Err(e) = written
                     && !std::mem::replace(&mut warned, true)
                 {
                     tracing::warn!(
@@ -78,9 +101,9 @@ impl Writer {
         Self { tx }
     }
 
-    /// Hand a checkpoint to the thread; skipped if the last one is still being written.
-    pub(super) fn offer(&self, bytes: Vec<u8>) {
-        let _ = self.tx.try_send(bytes);
+    /// Hand a snapshot to the thread; skipped if the last one is still being written.
+    pub(super) fn offer(&self, snapshot: Snapshot) {
+        let _ = self.tx.try_send(snapshot);
     }
 }
 

@@ -90,6 +90,33 @@ fn own_sender<P>(
     }
 }
 
+/// In lockstep a support runs under SCHED_BATCH (woken by the plant's broadcast, it must not
+/// preempt the plant in the middle of it). In real time it asks for SCHED_FIFO one level below
+/// the plant and locks its memory, so that a tick is never queued behind ordinary work or a
+/// page fault; refused (no privilege), it runs as it would in lockstep.
+fn scheduling(id: usize, realtime: bool) {
+    if realtime {
+        match wire::process::set_fifo_scheduling(SUPPORT_FIFO_PRIORITY) {
+            Ok(()) => {
+                if let Err(e) = wire::process::lock_memory() {
+                    tracing::debug!(support = id, "mlockall refused: {e}");
+                }
+                return;
+            }
+            Err(e) => tracing::warn!(
+                support = id,
+                "real time: SCHED_FIFO refused ({e}); ticks may miss their deadline under load"
+            ),
+        }
+    }
+    if let Err(e) = wire::process::set_batch_scheduling() {
+        tracing::debug!(support = id, "SCHED_BATCH refused: {e}");
+    }
+}
+
+/// Below the plant's: the plant starts each tick on time whatever the supports do.
+const SUPPORT_FIFO_PRIORITY: i32 = crate::plant::PLANT_FIFO_PRIORITY - 5;
+
 /// A neighbour's recent estimates: it may already have published tick k when we read, so the
 /// last few are kept and the one of tick k−1 is picked. (The host gateway reads the supports at
 /// a host's range ends the same way.)
@@ -188,9 +215,6 @@ impl Support {
             );
         }
         raise_fd_limit();
-        if let Err(e) = wire::process::set_batch_scheduling() {
-            tracing::debug!("SCHED_BATCH refused: {e}");
-        }
         let face = FaceName::new(&args.process.face)?;
         if args.process.die_with_parent && !wire::process::terminate_with_parent().unwrap_or(true) {
             bail!("support {id}: the process that started it is gone");
@@ -216,6 +240,8 @@ impl Support {
                 block.fingerprint()
             );
         }
+        let realtime = block.is_realtime();
+        scheduling(id, realtime);
         let expect = Expect {
             fingerprint: config.fingerprint(),
             run: block.run(),
@@ -259,7 +285,7 @@ impl Support {
         };
         let checkpoints = path
             .filter(|_| config.runtime.checkpoint_every_ticks > 0)
-            .map(|p| checkpoint::Writer::spawn(p, id));
+            .map(|p| checkpoint::Writer::spawn(p, id, realtime));
         tracing::info!(
             support = id,
             face = face.as_str(),
@@ -311,8 +337,10 @@ impl Support {
             let mut stamps = Stamps::woken(self.block.began_ns());
             let ticked = self.tick(&mut stamps)?;
             self.block.complete(self.id, generation);
-            if ticked {
+            if let Some(k) = self.last_tick.filter(|_| ticked) {
                 self.block.add_phases(self.id, stamps.phases());
+                // After the tick is done: the plant does not wait for an encoding.
+                self.checkpoint(k);
             }
         }
         Ok(())
@@ -379,7 +407,6 @@ impl Support {
         ))?;
         stamps.mark(3);
         self.last_tick = Some(k);
-        self.checkpoint(k);
         Ok(true)
     }
 
@@ -387,17 +414,22 @@ impl Support {
         let Some(writer) = &self.checkpoints else {
             return;
         };
-        if !k.is_multiple_of(self.config.runtime.checkpoint_every_ticks) {
+        // Each support on its own phase of the period, spread along the face: the encodings
+        // and disk writes of N supports never land on one tick.
+        let every = self.config.runtime.checkpoint_every_ticks;
+        let phase = (self.id as u64 * every) / self.config.face.supports as u64;
+        if !(k + phase).is_multiple_of(every) {
             return;
         }
         let owner = Owner {
             fingerprint: self.expect.fingerprint,
             run: self.expect.run,
         };
-        match engine::checkpoint::encode(self.logic.controller(), k, owner) {
-            Ok(bytes) => writer.offer(bytes),
-            Err(e) => tracing::warn!(support = self.id, "checkpoint not encoded: {e}"),
-        }
+        writer.offer(checkpoint::Snapshot {
+            controller: Box::new(self.logic.controller().clone()),
+            tick: k,
+            owner,
+        });
     }
 
     /// Leave the face in the safe state: valve centred, said on both services for whoever
