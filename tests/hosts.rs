@@ -146,21 +146,24 @@ impl TwoHosts {
 
     /// Host a: `longwall run`.
     fn start_a(&mut self) -> usize {
+        self.start_a_with(&[])
+    }
+
+    /// Host a: `longwall run` with `extra` options.
+    fn start_a_with(&mut self, extra: &[&str]) -> usize {
         let (config, out) = (self.config.clone(), self.path("a"));
         let face = self.face.clone();
-        self.start(
-            Side::A,
-            &[
-                "run",
-                config.to_str().expect("utf8"),
-                "--face",
-                &face,
-                "--quiet",
-                "--out",
-                out.to_str().expect("utf8"),
-            ],
-            "a",
-        )
+        let mut args = vec![
+            "run",
+            config.to_str().expect("utf8"),
+            "--face",
+            &face,
+            "--quiet",
+            "--out",
+            out.to_str().expect("utf8"),
+        ];
+        args.extend_from_slice(extra);
+        self.start(Side::A, &args, "a")
     }
 
     fn wait(&mut self, i: usize, what: &str) -> ExitStatus {
@@ -387,6 +390,37 @@ fn a_host_of_another_config_is_refused_and_counted() {
     assert!(
         h["rejected"].as_u64() >= Some(1),
         "the refusal is counted: {h}"
+    );
+    t.assert_clean();
+}
+
+#[test]
+fn a_face_across_hosts_runs_in_real_time() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let mut t = TwoHosts::on_loopback("hosts-realtime", 3.0, 0);
+    let b = t.start_b(&[]);
+    let a = t.start_a_with(&["--mode", "realtime"]);
+    let status = t.wait(a, "host a");
+    assert!(status.success(), "host a: {status}\n{}", t.log("a"));
+    assert!(t.wait(b, "host b").success(), "{}", t.log("b"));
+    let r = summary(&t.path("a"));
+    assert_eq!(
+        (r["mode"].as_str(), r["complete"].as_bool()),
+        (Some("realtime"), Some(true))
+    );
+    // Misses are counted as on one host; whatever they were, the remote supports were under
+    // control: each of them answered, and the frames crossed every tick.
+    assert!(
+        r["runtime"]["realtime"]["deadline_misses"].is_number(),
+        "{r}"
+    );
+    let h = &hosts_json(&t.path("a"))["hosts"][0];
+    assert_eq!(h["rejected"], 0);
+    assert!(h["round_trip"]["samples"].as_u64() > Some(2000), "{h}");
+    assert_eq!(
+        r["faults"]["resumed"].as_array().map(Vec::len),
+        Some(0),
+        "{r}"
     );
     t.assert_clean();
 }

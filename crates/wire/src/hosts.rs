@@ -67,8 +67,9 @@ impl FrameHeader {
 pub enum Frame {
     /// Host → plant host, repeated until answered: "I am host `name`, with this config".
     Hello { name: String },
-    /// Plant host → host: the run it joins.
-    Welcome,
+    /// Plant host → host: the run it joins (the run id is in the header), and whether the
+    /// plant runs on the wall clock (then the host's processes ask for real-time scheduling).
+    Welcome { realtime: bool },
     /// Plant host → host: it may not join, and why.
     Refused { why: String },
     /// Host → plant host: all its supports have joined its local face.

@@ -76,6 +76,32 @@ pub fn set_batch_scheduling() -> std::io::Result<()> {
     }
 }
 
+/// [`set_fifo_scheduling`] for every thread of this process, those a library started included
+/// (a Zenoh session's runtime, say): each thread is scheduled on its own.
+pub fn set_fifo_scheduling_all_threads(priority: i32) -> std::io::Result<()> {
+    let param = libc::sched_param {
+        sched_priority: priority,
+    };
+    for entry in std::fs::read_dir("/proc/self/task")? {
+        let Some(tid) = entry?
+            .file_name()
+            .to_str()
+            .and_then(|t| t.parse::<libc::pid_t>().ok())
+        else {
+            continue;
+        };
+        // SAFETY: sched_setscheduler on a thread id of this process with a valid sched_param;
+        // a thread that has exited meanwhile makes it fail with ESRCH, which is skipped.
+        if unsafe { libc::sched_setscheduler(tid, libc::SCHED_FIFO, &param) } != 0 {
+            let e = std::io::Error::last_os_error();
+            if e.raw_os_error() != Some(libc::ESRCH) {
+                return Err(e);
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Put the calling thread under SCHED_IDLE: it runs only on a core nothing else wants (a
 /// support's checkpoint writer in real time, away from the tick).
 pub fn set_idle_scheduling() -> std::io::Result<()> {

@@ -138,14 +138,21 @@ impl Agent {
                 host: index,
             },
         )?;
-        let Some(run) = greet(&mut link, &args.name, deadline, &stop)? else {
+        let Some((run, realtime)) = greet(&mut link, &args.name, deadline, &stop)? else {
             return Ok(None);
         };
+        if realtime {
+            crate::realtime_scheduling("the host agent");
+        }
         link.expect.run = Some(run);
         let range = spec.range();
         let n = config.face.supports;
         let face = local_face(&args.process.face, &args.name)?;
         let block = LockstepBlock::create(&face, n, config.fingerprint(), run)?;
+        if realtime {
+            // This host's supports then ask for real-time scheduling, as the plant's do.
+            block.set_realtime();
+        }
         let services = FaceServices::join(&face, "agent", config.face.max_supports)?;
         let measurements = services.measurement_sender(n)?;
         let commands = range
@@ -239,7 +246,7 @@ impl Agent {
                     estimates,
                 } => self.tick(envelope.header.tick, &measurements, &estimates)?,
                 // A repeat of the handshake's answer, sent before our `Ready` arrived.
-                Frame::Welcome => {}
+                Frame::Welcome { .. } => {}
                 other => self
                     .link
                     .refuse(format!("unexpected frame from the plant's host: {other:?}")),
@@ -348,7 +355,12 @@ impl Agent {
 }
 
 /// Say `Hello` until the plant's host answers: `Welcome` gives the run id, `Refused` why not.
-fn greet(link: &mut Link, name: &str, deadline: Instant, stop: &AtomicBool) -> Result<Option<u64>> {
+fn greet(
+    link: &mut Link,
+    name: &str,
+    deadline: Instant,
+    stop: &AtomicBool,
+) -> Result<Option<(u64, bool)>> {
     let hello = Envelope {
         header: FrameHeader::new(link.expect.fingerprint, 0, link.expect.host, 0),
         frame: Frame::Hello {
@@ -369,7 +381,7 @@ fn greet(link: &mut Link, name: &str, deadline: Instant, stop: &AtomicBool) -> R
         let until = (Instant::now() + Duration::from_millis(200)).min(deadline);
         while let Some(e) = link.receive_until(until)? {
             match e.frame {
-                Frame::Welcome => return Ok(Some(e.header.run)),
+                Frame::Welcome { realtime } => return Ok(Some((e.header.run, realtime))),
                 Frame::Refused { why } => {
                     return Err(anyhow::anyhow!("{why}")).context(format!(
                         "the plant's host `{}` refused host `{name}`",

@@ -15,6 +15,7 @@ impl Gateway {
     pub(super) fn greet_all(&mut self, deadline: Instant) -> Result<bool> {
         let mut ready = vec![false; self.remotes.len()];
         let (fingerprint, run) = (self.expect.fingerprint, self.expect.run);
+        let realtime = self.block.is_realtime();
         while ready.iter().any(|r| !r) {
             if self.stop.load(Ordering::Relaxed) {
                 return Ok(false);
@@ -57,7 +58,7 @@ impl Gateway {
                         }
                         Frame::Hello { .. } => r.link.send(&Envelope {
                             header: FrameHeader::new(fingerprint, run, host, 0),
-                            frame: Frame::Welcome,
+                            frame: Frame::Welcome { realtime },
                         })?,
                         Frame::Ready if theirs == fingerprint && e.header.run == run => {
                             *is_ready = true;

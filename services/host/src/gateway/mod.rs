@@ -144,6 +144,10 @@ impl Gateway {
         };
         let n = config.face.supports;
         let services = FaceServices::join(&face, "gateway", config.face.max_supports)?;
+        if block.is_realtime() {
+            // Before the session: Zenoh's threads inherit it.
+            crate::realtime_scheduling("the gateway");
+        }
         let session = open_session(&config.hosts[0].endpoint, None)?;
         let mut remotes = Vec::new();
         for (index, h) in config.hosts.iter().enumerate().skip(1) {
@@ -387,7 +391,7 @@ impl Gateway {
 fn frame_kind(frame: &Frame) -> &'static str {
     match frame {
         Frame::Hello { .. } => "Hello",
-        Frame::Welcome => "Welcome",
+        Frame::Welcome { .. } => "Welcome",
         Frame::Refused { .. } => "Refused",
         Frame::Ready => "Ready",
         Frame::Down { .. } => "Down",
