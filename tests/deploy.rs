@@ -48,6 +48,16 @@ fn deploy_files_are_in_sync_and_valid() {
         two.hosts.iter().map(|h| h.supports).collect::<Vec<_>>(),
         [[0, 19], [20, 39]]
     );
+    let lo = std::fs::read_to_string(root.join("deploy/hosts/loopback.toml")).expect("loopback");
+    let lo = scenario::Config::from_toml(&lo)
+        .expect("loopback.toml parses")
+        .validate()
+        .expect("loopback.toml is valid");
+    assert!(
+        lo.hosts
+            .iter()
+            .all(|h| h.endpoint.starts_with("tcp/127.0.0.1:"))
+    );
     let units = std::env::temp_dir().join(format!("longwall-units-{}", std::process::id()));
     std::fs::create_dir_all(&units).expect("dir");
     let bin_dir = Path::new(LONGWALL)
