@@ -261,10 +261,16 @@ impl Gateway {
 
     /// Tick k: a `Down` to every remote host, then each one's `Up` onto this host's services.
     fn tick(&mut self, slice: &[Measurement]) -> Result<()> {
+        let n = self.config.face.supports;
         let Some(k) = slice.first().map(|m| m.header.tick) else {
             return Ok(());
         };
-        let n = self.config.face.supports;
+        if slice.len() != n {
+            bail!(
+                "the measurement slice of tick {k} has {} entries, not the face's {n}",
+                slice.len()
+            );
+        }
         let sent = Instant::now();
         for r in &mut self.remotes {
             let mut estimates = Vec::new();

@@ -1,6 +1,6 @@
 //! A support's checkpoint file: loaded once at start (a bad or foreign one is refused with a
-//! warning, never fatal), written every `runtime.checkpoint_every_ticks` by a thread of its own
-//! (write, fsync, rename), so a tick never waits on the disk.
+//! warning, never fatal), and every `runtime.checkpoint_every_ticks` encoded and written by a
+//! thread of its own (write, rename), so a tick never waits on the encoding or the disk.
 
 use std::path::{Path, PathBuf};
 
