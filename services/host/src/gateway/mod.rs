@@ -214,6 +214,10 @@ impl Gateway {
         if !this.greet_all(deadline)? {
             return Ok(None);
         }
+        // From here on a frame of another run is refused, as one of another config.
+        for r in &mut this.remotes {
+            r.link.expect.run = Some(this.expect.run);
+        }
         for r in &this.remotes {
             for j in r.range.clone() {
                 this.block.join(j).with_context(|| {
