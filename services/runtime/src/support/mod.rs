@@ -6,6 +6,9 @@
 //! [`Support::tick`] per generation) and the safe exit ([`Support::leave`]).
 
 mod checkpoint;
+mod neighbour;
+
+pub use neighbour::Neighbour;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -18,10 +21,9 @@ use clap::Parser;
 use engine::checkpoint::Owner;
 use engine::support::{Joining, SupportLogic};
 use scenario::ValidConfig;
-use wire::services::SUBSCRIBER_BUFFER;
 use wire::{
-    Command, CommandSender, Estimate, EstimateReceiver, EstimateSender, Expect, FaceName,
-    FaceServices, Header, LockstepBlock, MeasurementReceiver,
+    Command, CommandSender, Estimate, EstimateSender, Expect, FaceName, FaceServices, Header,
+    LockstepBlock, MeasurementReceiver,
 };
 
 use crate::args::FaceProcess;
@@ -116,38 +118,6 @@ fn scheduling(id: usize, realtime: bool) {
 
 /// Below the plant's: the plant starts each tick on time whatever the supports do.
 const SUPPORT_FIFO_PRIORITY: i32 = crate::plant::PLANT_FIFO_PRIORITY - 5;
-
-/// A neighbour's recent estimates: it may already have published tick k when we read, so the
-/// last few are kept and the one of tick k−1 is picked. (The host gateway reads the supports at
-/// a host's range ends the same way.)
-#[derive(Debug)]
-pub struct Neighbour {
-    receiver: EstimateReceiver,
-    recent: [Option<Estimate>; SUBSCRIBER_BUFFER],
-}
-
-impl Neighbour {
-    pub fn new(receiver: EstimateReceiver) -> Self {
-        Self {
-            receiver,
-            recent: [None; SUBSCRIBER_BUFFER],
-        }
-    }
-
-    /// Its estimate of `tick`, if it came (and is of this run).
-    pub fn estimate_of(&mut self, tick: u64, expect: Expect) -> Result<Option<Estimate>> {
-        while let Some(e) = self.receiver.receive()? {
-            let slot = (e.header.tick % self.recent.len() as u64) as usize;
-            self.recent[slot] = Some(e);
-        }
-        Ok(self
-            .recent
-            .iter()
-            .flatten()
-            .find(|e| e.header.tick == tick && e.header.check(expect).is_ok())
-            .copied())
-    }
-}
 
 /// When a tick's phases ended (CLOCK_MONOTONIC, ns): [`wire::sync::PHASE_NAMES`].
 #[derive(Debug, Clone, Copy)]
