@@ -190,8 +190,7 @@ mod tests {
 
     fn down() -> Envelope {
         let h = Header::new(3, 0xfeed, 7, 42, 0.042);
-        let mut m = Measurement::new(h, f64::NAN, -0.25, 2);
-        m.reserved = 0;
+        let m = Measurement::new(h, f64::NAN, -0.25, 2);
         Envelope {
             header: FrameHeader::new(0xfeed, 7, 1, 42),
             frame: Frame::Down {
