@@ -41,7 +41,7 @@ impl TwoHosts {
             200 + tag,
             (pid % 250) as u8,
         ) {
-            Ok(pair) => Some(Self::with(test, Some(pair), duration_s, 0)),
+            Ok(pair) => Some(Self::with(test, Some(pair), duration_s)),
             Err(e) => {
                 eprintln!("SKIPPED {test}: network namespaces cannot be made here ({e:#})");
                 None
@@ -49,12 +49,12 @@ impl TwoHosts {
         }
     }
 
-    /// Both hosts on loopback, on ports from `port`; the config's seed moved by `seed_offset`.
-    fn on_loopback(test: &str, duration_s: f64, seed_offset: u64) -> Self {
-        Self::with(test, None, duration_s, seed_offset)
+    /// Both hosts on loopback (on ports from the test's pid).
+    fn on_loopback(test: &str, duration_s: f64) -> Self {
+        Self::with(test, None, duration_s)
     }
 
-    fn with(test: &str, pair: Option<NetnsPair>, duration_s: f64, seed_offset: u64) -> Self {
+    fn with(test: &str, pair: Option<NetnsPair>, duration_s: f64) -> Self {
         let face = face_name(test);
         let dir = scratch(&face);
         let port = 30_000 + (std::process::id() % 15_000) as u16 * 2;
@@ -62,39 +62,16 @@ impl TwoHosts {
             Some(p) => format!("tcp/{}:7447", p.address(side)),
             None => format!("tcp/127.0.0.1:{}", port + u16::from(side == Side::B)),
         };
-        let mut this = Self {
-            config: dir.join("face.toml"),
+        let config = dir.join("face.toml");
+        let text = face_config(duration_s, [endpoint(Side::A), endpoint(Side::B)]);
+        std::fs::write(&config, text).expect("config");
+        Self {
+            config,
             face,
             dir,
             children: Vec::new(),
-            pair: None,
-        };
-        let c = this.config_with(
-            duration_s,
-            seed_offset,
-            [endpoint(Side::A), endpoint(Side::B)],
-        );
-        std::fs::write(&this.config, c).expect("config");
-        this.pair = pair;
-        this
-    }
-
-    /// The face's config as TOML.
-    fn config_with(&self, duration_s: f64, seed_offset: u64, endpoints: [String; 2]) -> String {
-        let mut c = scenario::presets::face();
-        c.face.supports = SUPPORTS;
-        c.timing.duration_s = duration_s;
-        c.runtime.liveness_ms = 500;
-        c.seed += seed_offset;
-        let [a, b] = endpoints;
-        c.hosts = [("a", a, [0, 19]), ("b", b, [20, 39])]
-            .map(|(name, endpoint, supports)| HostSpec {
-                name: name.into(),
-                endpoint,
-                supports,
-            })
-            .to_vec();
-        c.validate().expect("valid").to_toml()
+            pair,
+        }
     }
 
     fn path(&self, name: &str) -> PathBuf {
@@ -170,6 +147,22 @@ impl TwoHosts {
         wait_with_watchdog(&mut self.children[i], Duration::from_secs(240), what)
     }
 
+    /// Wait for both hosts; each must have ended well.
+    fn both_succeed(&mut self, a: usize, b: usize) {
+        let status = self.wait(a, "host a");
+        assert!(status.success(), "host a: {status}\n{}", self.log("a"));
+        let status = self.wait(b, "host b");
+        assert!(status.success(), "host b: {status}\n{}", self.log("b"));
+    }
+
+    /// Wait for both hosts; each must have failed (`why` says why it should).
+    fn both_fail(&mut self, a: usize, b: usize, why: &str) {
+        let status = self.wait(a, "host a");
+        assert!(!status.success(), "host a must fail {why}");
+        let status = self.wait(b, "host b");
+        assert!(!status.success(), "host b must fail {why}");
+    }
+
     fn log(&self, name: &str) -> String {
         std::fs::read_to_string(self.path(&format!("{name}.err"))).unwrap_or_default()
     }
@@ -204,6 +197,23 @@ impl Drop for TwoHosts {
     }
 }
 
+/// The test face's config as TOML: 40 supports, a on 0..=19 and b on 20..=39.
+fn face_config(duration_s: f64, endpoints: [String; 2]) -> String {
+    let mut c = scenario::presets::face();
+    c.face.supports = SUPPORTS;
+    c.timing.duration_s = duration_s;
+    c.runtime.liveness_ms = 500;
+    let [a, b] = endpoints;
+    c.hosts = [("a", a, [0, 19]), ("b", b, [20, 39])]
+        .map(|(name, endpoint, supports)| HostSpec {
+            name: name.into(),
+            endpoint,
+            supports,
+        })
+        .to_vec();
+    c.validate().expect("valid").to_toml()
+}
+
 fn hosts_json(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("hosts.json")).expect("hosts.json"))
         .expect("JSON")
@@ -231,10 +241,7 @@ fn a_face_across_two_namespaces_equals_sim_bit_for_bit() {
     };
     let b = t.start_b(&[]);
     let a = t.start_a();
-    let status = t.wait(a, "host a");
-    assert!(status.success(), "host a: {status}\n{}", t.log("a"));
-    let status = t.wait(b, "host b");
-    assert!(status.success(), "host b: {status}\n{}", t.log("b"));
+    t.both_succeed(a, b);
     let sim = t.path("sim");
     let (status, err) = run_to_end(
         &[
@@ -271,10 +278,7 @@ fn a_support_killed_on_the_remote_host_is_restarted_there() {
     };
     let b = t.start_b(&["--kill", "27@2"]);
     let a = t.start_a();
-    let status = t.wait(a, "host a");
-    assert!(status.success(), "host a: {status}\n{}", t.log("a"));
-    let status = t.wait(b, "host b");
-    assert!(status.success(), "host b: {status}\n{}", t.log("b"));
+    t.both_succeed(a, b);
     let record: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(t.path("b").join("supervisor.json")).expect("supervisor.json"),
     )
@@ -301,15 +305,12 @@ fn a_killed_host_agent_stops_the_run_naming_the_host() {
     let a = t.start_a();
     t.wait_ticks(300);
     sigkill_matching(&format!("longwall-host agent .*--face {} ", t.face));
-    let status = t.wait(a, "host a");
-    assert!(!status.success(), "host a must fail when host b is lost");
+    t.both_fail(a, b, "when host b's agent is killed");
     let log_a = t.log("a");
     assert!(
         log_a.contains("host `b`") && log_a.contains("lost"),
         "the error names the host: {log_a}"
     );
-    let status = t.wait(b, "host b");
-    assert!(!status.success(), "host b must fail without its agent");
     let safe = safe_supports(&t.log("b"));
     assert_eq!(
         safe,
@@ -338,11 +339,8 @@ fn a_dropped_link_stops_both_hosts() {
         .expect("namespaces")
         .link_down(Side::A)
         .expect("veth down");
-    let status = t.wait(a, "host a");
-    assert!(!status.success(), "host a must fail when the link drops");
+    t.both_fail(a, b, "when the link drops");
     assert!(t.log("a").contains("host `b`"), "{}", t.log("a"));
-    let status = t.wait(b, "host b");
-    assert!(!status.success(), "host b must fail when the link drops");
     let log_b = t.log("b");
     assert!(
         log_b.contains("no frame from the plant's host `a`"),
@@ -355,7 +353,7 @@ fn a_dropped_link_stops_both_hosts() {
 #[test]
 fn a_host_of_another_config_is_refused_and_counted() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    let mut t = TwoHosts::on_loopback("hosts-foreign", 2.0, 0);
+    let mut t = TwoHosts::on_loopback("hosts-foreign", 2.0);
     let a = t.start_a();
     // The same face, but another seed: another fingerprint.
     let foreign = t.path("foreign.toml");
@@ -383,9 +381,7 @@ fn a_host_of_another_config_is_refused_and_counted() {
     );
     // The right host still joins the waiting face, which then runs to its end.
     let b = t.start_b(&["--force"]);
-    let status = t.wait(a, "host a");
-    assert!(status.success(), "host a: {status}\n{}", t.log("a"));
-    assert!(t.wait(b, "host b").success());
+    t.both_succeed(a, b);
     let h = &hosts_json(&t.path("a"))["hosts"][0];
     assert!(
         h["rejected"].as_u64() >= Some(1),
@@ -397,12 +393,10 @@ fn a_host_of_another_config_is_refused_and_counted() {
 #[test]
 fn a_face_across_hosts_runs_in_real_time() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    let mut t = TwoHosts::on_loopback("hosts-realtime", 3.0, 0);
+    let mut t = TwoHosts::on_loopback("hosts-realtime", 3.0);
     let b = t.start_b(&[]);
     let a = t.start_a_with(&["--mode", "realtime"]);
-    let status = t.wait(a, "host a");
-    assert!(status.success(), "host a: {status}\n{}", t.log("a"));
-    assert!(t.wait(b, "host b").success(), "{}", t.log("b"));
+    t.both_succeed(a, b);
     let r = summary(&t.path("a"));
     assert_eq!(
         (r["mode"].as_str(), r["complete"].as_bool()),

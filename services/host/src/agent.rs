@@ -27,6 +27,7 @@ use wire::{
 };
 
 use crate::link::{Link, open_session};
+use crate::{silence_limit, support_wait};
 
 #[derive(Debug, Clone, Parser)]
 pub struct AgentArgs {
@@ -44,20 +45,6 @@ pub struct AgentArgs {
 /// The face name this host's supports use: the face's, with the host's name.
 pub fn local_face(face: &str, host: &str) -> Result<FaceName> {
     Ok(FaceName::new(&format!("{face}-{host}"))?)
-}
-
-/// How long a host waits for its peer before it calls the link lost: long enough for the
-/// other side to declare one of its own supports lost first (`liveness`) and still answer.
-pub fn silence_limit(liveness: Duration) -> Duration {
-    liveness * 3
-}
-
-/// How long the agent waits for a silent support of its own before it answers without it.
-/// The plant waits `liveness` for the gateway's slots (all of this host's supports at once), so
-/// the agent must answer first, with a fifth of the timeout left for the link's round trip:
-/// otherwise one dead support here would cost its 19 live neighbours a tick in the safe state.
-pub fn support_wait(liveness: Duration) -> Duration {
-    liveness * 4 / 5
 }
 
 /// A host agent whose supports have all joined.
@@ -142,7 +129,11 @@ impl Agent {
             return Ok(None);
         };
         if realtime {
-            crate::realtime_scheduling("the host agent");
+            runtime::realtime::enter(
+                "the host agent",
+                runtime::realtime::HOST_LINK_PRIORITY,
+                runtime::realtime::Threads::All,
+            );
         }
         link.expect.run = Some(run);
         let range = spec.range();
@@ -159,16 +150,14 @@ impl Agent {
             .clone()
             .map(|j| services.command_receiver(j))
             .collect::<Result<Vec<_>, _>>()?;
-        let mut edges = Vec::new();
-        for j in [*range.start(), *range.end()] {
-            if edges.iter().all(|(i, _)| *i != j) {
-                edges.push((j, Neighbour::new(services.estimate_receiver(j)?)));
-            }
-        }
-        let beyond = [range.start().checked_sub(1), Some(range.end() + 1)]
+        let edges = spec
+            .ends()
             .into_iter()
-            .flatten()
-            .filter(|&j| j < n)
+            .map(|j| Ok((j, Neighbour::new(services.estimate_receiver(j)?))))
+            .collect::<Result<Vec<_>>>()?;
+        let beyond = spec
+            .beyond(n)
+            .into_iter()
             .map(|j| Ok((j, services.estimate_sender(j)?)))
             .collect::<Result<Vec<_>>>()?;
         tracing::info!(

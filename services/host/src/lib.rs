@@ -7,19 +7,18 @@ pub mod agent;
 pub mod gateway;
 pub mod link;
 
-/// In a real-time run the gateway and the agent are on every tick's path: they run under
-/// SCHED_FIFO one level below the plant, all their threads (Zenoh's too), with their memory
-/// locked; refused (no privilege), they say so and run as they are.
-pub(crate) fn realtime_scheduling(who: &str) {
-    let priority = runtime::plant::PLANT_FIFO_PRIORITY - 1;
-    match wire::process::set_fifo_scheduling_all_threads(priority) {
-        Ok(()) => {
-            if let Err(e) = wire::process::lock_memory() {
-                tracing::debug!("{who}: mlockall refused: {e}");
-            }
-        }
-        Err(e) => tracing::warn!(
-            "real time: SCHED_FIFO refused for {who} ({e}); remote ticks may miss their deadline"
-        ),
-    }
+use std::time::Duration;
+
+/// How long a host waits for its peer before it calls the link lost: long enough for the
+/// other side to declare one of its own supports lost first (`liveness`) and still answer.
+pub fn silence_limit(liveness: Duration) -> Duration {
+    liveness * 3
+}
+
+/// How long the agent waits for a silent support of its own before it answers without it.
+/// The plant waits `liveness` for the gateway's slots (all of this host's supports at once), so
+/// the agent must answer first, with a fifth of the timeout left for the link's round trip:
+/// otherwise one dead support here would cost its 19 live neighbours a tick in the safe state.
+pub fn support_wait(liveness: Duration) -> Duration {
+    liveness * 4 / 5
 }

@@ -119,6 +119,28 @@ pub struct SimArgs {
     pub output: OutputArgs,
 }
 
+/// What `run` and `host` both take: the face's name and the faults to inject into this host's
+/// support processes.
+#[derive(Debug, Clone, Args)]
+pub struct FaceArgs {
+    /// Face name, the namespace of the run's iceoryx2 services [default: run<pid>; on a face
+    /// across hosts, from the config's fingerprint, the same on every host].
+    #[arg(long)]
+    pub face: Option<String>,
+    /// Fault injection: SIGKILL support ID (on a face across hosts, one of this host's) at
+    /// simulated time SECONDS (repeatable).
+    #[arg(long, value_name = "ID@SECONDS")]
+    pub kill: Vec<String>,
+    /// Fault injection: random SIGKILLs at this rate per simulated second (seeded by --seed),
+    /// of this host's supports.
+    #[arg(
+        long,
+        value_name = "KILLS_PER_SIM_SECOND",
+        allow_negative_numbers = true
+    )]
+    pub chaos: Option<f64>,
+}
+
 /// `run` takes every `sim` option but `--controller open-loop` and `--input` (an open-loop
 /// run has no support processes), and these.
 #[derive(Debug, Clone, Args)]
@@ -127,23 +149,12 @@ pub struct RunArgs {
     pub scenario: ScenarioArgs,
     #[command(flatten)]
     pub output: OutputArgs,
-    /// Face name, the namespace of the run's iceoryx2 services (default: run<pid>).
-    #[arg(long)]
-    pub face: Option<String>,
+    #[command(flatten)]
+    pub face: FaceArgs,
     /// `lockstep`: each tick waits for every live support (bit-identical to `sim`); `realtime`:
     /// the plant steps on the wall clock and applies the newest command it holds.
     #[arg(long, value_enum, default_value_t = Mode::Lockstep)]
     pub mode: Mode,
-    /// Fault injection: SIGKILL support ID at simulated time SECONDS (repeatable).
-    #[arg(long, value_name = "ID@SECONDS")]
-    pub kill: Vec<String>,
-    /// Fault injection: random SIGKILLs at this rate per simulated second (seeded by --seed).
-    #[arg(
-        long,
-        value_name = "KILLS_PER_SIM_SECOND",
-        allow_negative_numbers = true
-    )]
-    pub chaos: Option<f64>,
 }
 
 /// `host` joins a face across hosts as one of the hosts its config's `[[hosts]]` lists (not
@@ -154,20 +165,11 @@ pub struct HostArgs {
     pub scenario: ScenarioArgs,
     #[command(flatten)]
     pub output: OutputArgs,
+    #[command(flatten)]
+    pub face: FaceArgs,
     /// This host's name in `[[hosts]]`.
     #[arg(long)]
     pub name: String,
-    /// Face name, as given to `longwall run --face` on the plant's host [default: from the
-    /// config's fingerprint, as there].
-    #[arg(long)]
-    pub face: Option<String>,
-    /// Fault injection: SIGKILL support ID (one of this host's) at simulated time SECONDS
-    /// (repeatable).
-    #[arg(long, value_name = "ID@SECONDS")]
-    pub kill: Vec<String>,
-    /// Fault injection: random SIGKILLs of this host's supports, per simulated second.
-    #[arg(long, value_name = "KILLS_PER_SIM_SECOND")]
-    pub chaos: Option<f64>,
     /// Hold each frame this host sends for this long, µs (a link delay, for benchmarks).
     #[arg(long, default_value_t = 0)]
     pub link_delay_us: u64,

@@ -4,32 +4,51 @@
 use std::process::ExitCode;
 
 use anyhow::{Result, bail};
+use runtime::plant::Mode;
 use runtime::supervisor::{Kill, RunOptions};
+use scenario::ValidConfig;
 
-use crate::args::{HostArgs, RunArgs};
+use crate::args::{FaceArgs, HostArgs, OutputArgs, RunArgs, ScenarioArgs};
 use crate::progress::Bar;
 
-pub fn run(args: &RunArgs) -> Result<ExitCode> {
-    let config = crate::args::resolve_config(&args.scenario)?;
-    if args.scenario.print_config {
+/// The config and the supervisor's options, as `run` and `host` both build them; None when
+/// `--print-config` has printed the config instead.
+fn prepare(
+    scenario: &ScenarioArgs,
+    output: &OutputArgs,
+    face: &FaceArgs,
+    mode: Mode,
+    host: Option<(&str, u64)>,
+) -> Result<Option<(ValidConfig, RunOptions)>> {
+    let config = crate::args::resolve_config(scenario)?;
+    if scenario.print_config {
         print!("{}", config.to_toml());
-        return Ok(ExitCode::SUCCESS);
+        return Ok(None);
     }
-    let kills = args
+    let kills = face
         .kill
         .iter()
         .map(|k| Kill::parse(k))
         .collect::<Result<Vec<_>>>()?;
     let options = RunOptions {
-        face: args.face.clone(),
-        out: args.output.out.clone(),
-        replace: args.output.force,
-        mode: args.mode,
+        face: face.face.clone(),
+        out: output.out.clone(),
+        replace: output.force,
+        mode,
         kills,
-        chaos: args.chaos,
+        chaos: face.chaos,
         command: std::env::args().collect::<Vec<_>>().join(" "),
-        host: None,
-        link_delay_us: 0,
+        host: host.map(|(name, _)| name.to_owned()),
+        link_delay_us: host.map_or(0, |(_, delay)| delay),
+    };
+    Ok(Some((config, options)))
+}
+
+pub fn run(args: &RunArgs) -> Result<ExitCode> {
+    let Some((config, options)) =
+        prepare(&args.scenario, &args.output, &args.face, args.mode, None)?
+    else {
+        return Ok(ExitCode::SUCCESS);
     };
     let mut bar = Bar::new(config.timing.duration_s, args.output.quiet);
     let outcome = runtime::supervisor::run(config, options, &mut bar)?;
@@ -60,26 +79,16 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
 
 /// `longwall host`: this host's agent and supports, until the plant's host ends the run.
 pub fn host(args: &HostArgs) -> Result<ExitCode> {
-    let config = crate::args::resolve_config(&args.scenario)?;
-    if args.scenario.print_config {
-        print!("{}", config.to_toml());
+    // The mode is the plant host's; this host learns it at the handshake.
+    let Some((config, options)) = prepare(
+        &args.scenario,
+        &args.output,
+        &args.face,
+        Mode::Lockstep,
+        Some((&args.name, args.link_delay_us)),
+    )?
+    else {
         return Ok(ExitCode::SUCCESS);
-    }
-    let kills = args
-        .kill
-        .iter()
-        .map(|k| Kill::parse(k))
-        .collect::<Result<Vec<_>>>()?;
-    let options = RunOptions {
-        face: args.face.clone(),
-        out: args.output.out.clone(),
-        replace: args.output.force,
-        mode: runtime::plant::Mode::Lockstep,
-        kills,
-        chaos: args.chaos,
-        command: std::env::args().collect::<Vec<_>>().join(" "),
-        host: Some(args.name.clone()),
-        link_delay_us: args.link_delay_us,
     };
     let mut bar = Bar::new(config.timing.duration_s, args.output.quiet);
     let outcome = runtime::supervisor::join(config, options, &mut bar)?;

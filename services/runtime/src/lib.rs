@@ -13,8 +13,10 @@
 pub mod args;
 pub mod clock;
 pub mod config;
+pub mod joining;
 pub mod plant;
 pub mod progress;
+pub mod realtime;
 pub mod rundir;
 pub mod signals;
 pub mod supervisor;

@@ -26,6 +26,27 @@ impl HostSpec {
     pub fn range(&self) -> RangeInclusive<usize> {
         self.supports[0]..=self.supports[1]
     }
+
+    /// The supports at this host's range's ends (one, for a range of one): the neighbouring
+    /// hosts need their estimates.
+    pub fn ends(&self) -> Vec<usize> {
+        let [first, last] = self.supports;
+        if first == last {
+            vec![first]
+        } else {
+            vec![first, last]
+        }
+    }
+
+    /// The supports just beyond this host's range on a face of `n` supports: their estimates
+    /// come from the neighbouring hosts.
+    pub fn beyond(&self, n: usize) -> Vec<usize> {
+        let [first, last] = self.supports;
+        [first.checked_sub(1), Some(last + 1).filter(|&j| j < n)]
+            .into_iter()
+            .flatten()
+            .collect()
+    }
 }
 
 /// A host name is a label in service names and file names: letters, digits, `-` and `_`.
@@ -162,6 +183,24 @@ mod tests {
         assert_eq!(c.local_supports(0), 0..=3);
         assert_eq!(c.local_supports(1), 4..=9);
         assert_eq!(c.host("right").map(|(i, _)| i), Some(1));
+    }
+
+    #[test]
+    fn a_hosts_neighbours_are_its_ends_and_the_supports_beyond_them() {
+        let c = two_hosts([0, 3], [4, 9]);
+        assert_eq!(
+            (c.hosts[0].ends(), c.hosts[0].beyond(10)),
+            (vec![0, 3], vec![4])
+        );
+        assert_eq!(
+            (c.hosts[1].ends(), c.hosts[1].beyond(10)),
+            (vec![4, 9], vec![3])
+        );
+        let one = HostSpec {
+            supports: [5, 5],
+            ..c.hosts[1].clone()
+        };
+        assert_eq!((one.ends(), one.beyond(10)), (vec![5], vec![4, 6]));
     }
 
     #[test]

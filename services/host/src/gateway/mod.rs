@@ -34,8 +34,8 @@ use wire::{
 
 mod handshake;
 
-use crate::agent::silence_limit;
 use crate::link::{Link, LinkCounts, open_session};
+use crate::silence_limit;
 
 #[derive(Debug, Clone, Parser)]
 pub struct GatewayArgs {
@@ -56,6 +56,8 @@ struct Remote {
     commands: Vec<CommandSender>,
     /// ... and for the estimates of its range's ends.
     estimates: Vec<(usize, EstimateSender)>,
+    /// The supports just beyond its range, whose estimates of the tick before go down to it.
+    beyond: Vec<usize>,
     /// Send of `Down` to arrival of its `Up`, µs, per tick.
     round_trip_us: Vec<f64>,
 }
@@ -120,24 +122,13 @@ impl Gateway {
             bail!("the process that started this gateway is gone");
         }
         let face = FaceName::new(&args.process.face)?;
-        let deadline = Instant::now() + Duration::from_secs(args.process.startup_timeout_s);
-        let block = loop {
-            match LockstepBlock::open(&face) {
-                Ok(b) => break b,
-                Err(e) if Instant::now() > deadline => {
-                    return Err(e).context("the gateway found no plant");
-                }
-                Err(_) if stop.load(Ordering::Relaxed) => return Ok(None),
-                Err(_) => std::thread::sleep(Duration::from_millis(5)),
-            }
+        let timeout = Duration::from_secs(args.process.startup_timeout_s);
+        let deadline = Instant::now() + timeout;
+        let Some(block) =
+            runtime::joining::wait_for_plant(&face, &config, timeout, &stop, "the gateway")?
+        else {
+            return Ok(None);
         };
-        if block.fingerprint() != config.fingerprint() {
-            bail!(
-                "gateway: config fingerprint {} differs from the plant's {:016x}",
-                config.fingerprint_hex(),
-                block.fingerprint()
-            );
-        }
         let expect = Expect {
             fingerprint: config.fingerprint(),
             run: block.run(),
@@ -146,7 +137,11 @@ impl Gateway {
         let services = FaceServices::join(&face, "gateway", config.face.max_supports)?;
         if block.is_realtime() {
             // Before the session: Zenoh's threads inherit it.
-            crate::realtime_scheduling("the gateway");
+            runtime::realtime::enter(
+                "the gateway",
+                runtime::realtime::HOST_LINK_PRIORITY,
+                runtime::realtime::Threads::All,
+            );
         }
         let session = open_session(&config.hosts[0].endpoint, None)?;
         let mut remotes = Vec::new();
@@ -167,12 +162,11 @@ impl Gateway {
                 .clone()
                 .map(|j| services.command_sender(j))
                 .collect::<Result<Vec<_>, _>>()?;
-            let mut estimates = Vec::new();
-            for j in [*range.start(), *range.end()] {
-                if estimates.iter().all(|(i, _)| *i != j) {
-                    estimates.push((j, services.estimate_sender(j)?));
-                }
-            }
+            let estimates = h
+                .ends()
+                .into_iter()
+                .map(|j| Ok((j, services.estimate_sender(j)?)))
+                .collect::<Result<Vec<_>>>()?;
             remotes.push(Remote {
                 name: h.name.clone(),
                 endpoint: h.endpoint.clone(),
@@ -180,17 +174,15 @@ impl Gateway {
                 link,
                 commands,
                 estimates,
+                beyond: h.beyond(n),
                 round_trip_us: Vec::new(),
             });
         }
         let local = config.local_supports(0);
         let mut local_edges = Vec::new();
         for r in &remotes {
-            for j in [r.range.start().checked_sub(1), Some(r.range.end() + 1)]
-                .into_iter()
-                .flatten()
-            {
-                if j < n && local.contains(&j) && local_edges.iter().all(|(i, _)| *i != j) {
+            for &j in &r.beyond {
+                if local.contains(&j) && local_edges.iter().all(|(i, _)| *i != j) {
                     local_edges.push((j, Neighbour::new(services.estimate_receiver(j)?)));
                 }
             }
@@ -278,11 +270,7 @@ impl Gateway {
         let sent = Instant::now();
         for r in &mut self.remotes {
             let mut estimates = Vec::new();
-            for j in [r.range.start().checked_sub(1), Some(r.range.end() + 1)]
-                .into_iter()
-                .flatten()
-                .filter(|&j| j < n)
-            {
+            for &j in &r.beyond {
                 let of_last_tick = match self.local_edges.iter_mut().find(|(i, _)| *i == j) {
                     Some((_, neighbour)) => match k.checked_sub(1) {
                         Some(p) => neighbour.estimate_of(p, self.expect)?,

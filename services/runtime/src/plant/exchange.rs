@@ -32,7 +32,7 @@ pub enum Waiting {
     Realtime {
         period: Duration,
         stale_after_ticks: u64,
-        /// How long tick 0 (not on the clock) waits for a silent support.
+        /// How long tick 0 (not on the clock) waits for a silent support before it is lost.
         liveness: Duration,
     },
 }
@@ -125,20 +125,11 @@ impl WireSupports {
         &self.block
     }
 
-    /// Wait for the supports of `generation`; in lockstep, mark the silent ones lost.
+    /// Wait for the supports of `generation`; in lockstep (and real time's tick 0), mark the
+    /// silent ones lost.
     fn wait(&mut self, generation: u32, tick: u64, published: Instant) {
         match self.waiting {
-            // Tick 0, the face's first exchange, is not on the clock (`ticks::Pace`): it waits
-            // for every support as in lockstep, and the clock starts from its end.
-            Waiting::Realtime { liveness, .. } if tick == 0 => {
-                if let DoneOutcome::Missing(lost) =
-                    self.block
-                        .wait_done_spinning(generation, &self.wait_list, liveness, self.spin)
-                {
-                    tracing::warn!(?lost, "supports silent in the first tick");
-                }
-            }
-            Waiting::Realtime { period, .. } => {
+            Waiting::Realtime { period, .. } if tick > 0 => {
                 // Tick 1 starts one period after the clock's zero, as the loop paces it.
                 let start = *self.started.get_or_insert(published - period);
                 let next = start + period * (tick as u32 + 1);
@@ -153,7 +144,9 @@ impl WireSupports {
                     self.realtime.loop_latency(published.elapsed());
                 }
             }
-            Waiting::Lockstep { liveness } => {
+            // Tick 0 of a real-time run, the face's first exchange, is not on the clock
+            // (`ticks::Pace`): it waits as lockstep does, and the clock starts from its end.
+            Waiting::Lockstep { liveness } | Waiting::Realtime { liveness, .. } => {
                 if let DoneOutcome::Missing(lost) =
                     self.block
                         .wait_done_spinning(generation, &self.wait_list, liveness, self.spin)

@@ -57,9 +57,6 @@ pub struct PlantArgs {
     pub command: Option<String>,
 }
 
-/// The plant's SCHED_FIFO priority in real time; the supports run below it.
-pub const PLANT_FIFO_PRIORITY: i32 = 10;
-
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Mode {
     Lockstep,
@@ -213,17 +210,11 @@ impl Plant {
             Mode::Realtime => {
                 // On the wall clock the plant must start each tick on time, whatever the
                 // supports do.
-                match wire::process::set_fifo_scheduling(PLANT_FIFO_PRIORITY) {
-                    Ok(()) => {
-                        tracing::info!("real time: plant under SCHED_FIFO");
-                        if let Err(e) = wire::process::lock_memory() {
-                            tracing::debug!("mlockall refused: {e}");
-                        }
-                    }
-                    Err(e) => tracing::warn!(
-                        "real time: SCHED_FIFO refused ({e}); ticks may start late under load"
-                    ),
-                }
+                crate::realtime::enter(
+                    "the plant",
+                    crate::realtime::PLANT_PRIORITY,
+                    crate::realtime::Threads::Calling,
+                );
                 Pace::WallClock {
                     period: Duration::from_secs_f64(self.config.timing.dt_control_s),
                 }

@@ -93,31 +93,17 @@ fn own_sender<P>(
 }
 
 /// In lockstep a support runs under SCHED_BATCH (woken by the plant's broadcast, it must not
-/// preempt the plant in the middle of it). In real time it asks for SCHED_FIFO one level below
-/// the plant and locks its memory, so that a tick is never queued behind ordinary work or a
-/// page fault; refused (no privilege), it runs as it would in lockstep.
+/// preempt the plant in the middle of it). In real time it enters real time below the plant;
+/// refused (no privilege), it runs as it would in lockstep.
 fn scheduling(id: usize, realtime: bool) {
-    if realtime {
-        match wire::process::set_fifo_scheduling(SUPPORT_FIFO_PRIORITY) {
-            Ok(()) => {
-                if let Err(e) = wire::process::lock_memory() {
-                    tracing::debug!(support = id, "mlockall refused: {e}");
-                }
-                return;
-            }
-            Err(e) => tracing::warn!(
-                support = id,
-                "real time: SCHED_FIFO refused ({e}); ticks may miss their deadline under load"
-            ),
-        }
+    use crate::realtime::{SUPPORT_PRIORITY, Threads, enter};
+    if realtime && enter(&format!("support {id}"), SUPPORT_PRIORITY, Threads::Calling) {
+        return;
     }
     if let Err(e) = wire::process::set_batch_scheduling() {
         tracing::debug!(support = id, "SCHED_BATCH refused: {e}");
     }
 }
-
-/// Below the plant's: the plant starts each tick on time whatever the supports do.
-const SUPPORT_FIFO_PRIORITY: i32 = crate::plant::PLANT_FIFO_PRIORITY - 5;
 
 /// When a tick's phases ended (CLOCK_MONOTONIC, ns): [`wire::sync::PHASE_NAMES`].
 #[derive(Debug, Clone, Copy)]
@@ -189,27 +175,16 @@ impl Support {
         if args.process.die_with_parent && !wire::process::terminate_with_parent().unwrap_or(true) {
             bail!("support {id}: the process that started it is gone");
         }
-        let deadline = Instant::now() + Duration::from_secs(args.process.startup_timeout_s);
-        let block = loop {
-            match LockstepBlock::open(&face) {
-                Ok(b) => break b,
-                Err(e) if Instant::now() > deadline => {
-                    return Err(e).context(format!(
-                        "support {id}: no plant for face `{}`",
-                        face.as_str()
-                    ));
-                }
-                Err(_) if stop.load(Ordering::Relaxed) => return Ok(None),
-                Err(_) => std::thread::sleep(Duration::from_millis(5)),
-            }
+        let Some(block) = crate::joining::wait_for_plant(
+            &face,
+            &config,
+            Duration::from_secs(args.process.startup_timeout_s),
+            &stop,
+            &format!("support {id}"),
+        )?
+        else {
+            return Ok(None);
         };
-        if block.fingerprint() != config.fingerprint() {
-            bail!(
-                "support {id}: config fingerprint {} differs from the plant's {:016x}; every process of a face must load the same config",
-                config.fingerprint_hex(),
-                block.fingerprint()
-            );
-        }
         let realtime = block.is_realtime();
         scheduling(id, realtime);
         let expect = Expect {
