@@ -2,9 +2,9 @@
 """Live view of a running longwall face, over iceoryx2 from Python.
 
 Reads the face's description (how many supports, the control period, the config fingerprint
-and the run id), then subscribes to the `Estimate` service of one or more supports of a
-running face (`longwall run --face NAME ...`) and prints each support's estimates as they
-arrive.
+and the run id), then subscribes to the `command` service of one or more supports of a
+running face (`longwall run --face NAME ...`) and prints the estimate each command carries as
+it arrives.
 
     python3 examples/python/monitor.py --face NAME [--supports 0,1,2] [--samples N]
 
@@ -42,20 +42,23 @@ class Header(ctypes.Structure):
     ]
 
 
-class Estimate(ctypes.Structure):
-    """`longwall::Estimate.v2` (crates/wire/src/messages.rs): 128 bytes, 8-byte aligned."""
+class Command(ctypes.Structure):
+    """`longwall::Command.v4` (crates/wire/src/messages/layout.rs): a support's valve command with the
+    estimate it was computed from; 136 bytes, 8-byte aligned."""
 
     _fields_ = [
         ("header", Header),
+        ("command_v", ctypes.c_double),
         ("z", ctypes.c_double * 4),
         ("phi_hat", ctypes.c_double),
-        ("command_v", ctypes.c_double),
-        ("planned_m", ctypes.c_double),
         ("reference_m", ctypes.c_double),
+        ("planned_m", ctypes.c_double),
         ("bend_rad", ctypes.c_double),
         ("plan_time_s", ctypes.c_double),
+        ("status", ctypes.c_uint32),
+        ("degradation", ctypes.c_uint32),
         ("flags", ctypes.c_uint32),
-        ("reserved", ctypes.c_uint32),
+        ("neighbour_stale", ctypes.c_uint32),
     ]
 
     ACTIVE = 1
@@ -64,7 +67,7 @@ class Estimate(ctypes.Structure):
 
     @staticmethod
     def type_name() -> str:
-        return "longwall::Estimate.v2"
+        return "longwall::Command.v4"
 
 
 class FaceDescription(ctypes.Structure):
@@ -87,7 +90,7 @@ class FaceDescription(ctypes.Structure):
 
 
 assert ctypes.sizeof(FaceDescription) == 48
-assert ctypes.sizeof(Header) == 40 and ctypes.sizeof(Estimate) == 128 and ctypes.alignment(Estimate) == 8
+assert ctypes.sizeof(Header) == 40 and ctypes.sizeof(Command) == 136 and ctypes.alignment(Command) == 8
 
 
 def face_node(face: str):
@@ -137,8 +140,8 @@ def main() -> int:
         return 1
     subscribers = {}
     for j in supports:
-        name = iox2.ServiceName.new(f"longwall/{args.face}/support/{j}/estimate")
-        service = node.service_builder(name).publish_subscribe(Estimate).open()
+        name = iox2.ServiceName.new(f"longwall/{args.face}/support/{j}/command")
+        service = node.service_builder(name).publish_subscribe(Command).open()
         subscribers[j] = service.subscriber_builder().create()
 
     seen = 0
@@ -161,8 +164,8 @@ def main() -> int:
                         print(f"support {j}: non-finite estimate at tick {h.tick}", file=sys.stderr)
                         return 1
                     print(f"{h.support} {h.tick} {h.t_s:.3f} {e.z[0]:.6f} {e.z[1]:.5f} {e.z[2]:.4f} {e.z[3]:.2f} {e.phi_hat:.2f} {e.command_v:.4f} {e.planned_m:.6f} "
-                          f"{int(bool(e.flags & Estimate.ACTIVE))} {int(bool(e.flags & Estimate.DEGRADED))} "
-                          f"{int(bool(e.flags & Estimate.HOLDING))}", flush=True)
+                          f"{int(bool(e.flags & Command.ACTIVE))} {int(bool(e.flags & Command.DEGRADED))} "
+                          f"{int(bool(e.flags & Command.HOLDING))}", flush=True)
                     if args.samples and seen >= args.samples:
                         return 0
             now = time.monotonic()

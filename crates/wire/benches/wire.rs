@@ -1,28 +1,29 @@
-//! Cost of the wire's building blocks in one process: an estimate published and received, a
-//! measurement slice of N published to N subscribers, a lockstep tick round trip with no work
-//! (threads).
+//! Cost of the wire's building blocks in one process: a command (with its estimate) published
+//! and received, a measurement slice of N published to N subscribers, a lockstep tick round
+//! trip with no work (threads).
 
 use std::hint::black_box;
 use std::time::Duration;
 
 use control::ControlOutput;
 use criterion::{Criterion, criterion_group, criterion_main};
-use wire::{Estimate, FaceName, FaceServices, Header, LockstepBlock, Measurement};
+use wire::{Command, FaceName, FaceServices, Header, LockstepBlock, Measurement, Planning};
 
 fn wire_ops(c: &mut Criterion) {
     let face = FaceName::new(&format!("bench-wire-{}", std::process::id())).expect("face");
     let services = FaceServices::join(&face, "bench", 256).expect("node");
-    let sender = services.estimate_sender(0).expect("publisher");
-    let receiver = services.estimate_receiver(0).expect("subscriber");
+    let sender = services.command_sender(0).expect("publisher");
+    let receiver = services.command_receiver(0).expect("subscriber");
     let mut group = c.benchmark_group("wire");
-    group.bench_function("estimate_send_receive", |b| {
+    group.bench_function("command_send_receive", |b| {
         let mut tick = 0;
         b.iter(|| {
-            let e = Estimate::new(
+            let e = Command::new(
                 Header::new(0, 1, 1, tick, 0.0),
                 &ControlOutput::default(),
-                0.0,
-                &control::governor::GovernorReport::default(),
+                &Planning::default(),
+                None,
+                false,
             );
             tick += 1;
             sender.send(e).expect("send");
@@ -42,10 +43,14 @@ fn wire_ops(c: &mut Criterion) {
     group.bench_function("measurement_slice_200_to_200_subscribers", |b| {
         b.iter(|| {
             measurements
-                .send(|j| Measurement::new(Header::new(j, 1, 1, 0, 0.0), 0.0, 0.0, 0))
+                .send(|j| Measurement::new(Header::new(j, 1, 1, 0, 0.0), 0.0, 0.0, 0, None))
                 .expect("send");
             for sub in &subs {
-                black_box(sub.latest(7).expect("receive").map(|m| m.position_m));
+                black_box(
+                    sub.latest(7)
+                        .expect("receive")
+                        .map(|r| r.measurement.position_m),
+                );
             }
         })
     });

@@ -4,10 +4,11 @@
 //! receiver checks, so it stays free of any transport.
 //!
 //! Per tick and remote host there is one frame each way:
-//! - [`Frame::Down`] (plant host → host): the measurements of tick k for the host's supports,
-//!   and the estimates of tick k − 1 of the supports just beyond its range;
-//! - [`Frame::Up`] (host → plant host): every command its supports sent for tick k, and the
-//!   estimates of tick k of the supports at its range's ends.
+//! - [`Frame::Down`] (plant host → host): the plant's measurement entries of tick k for the
+//!   host's supports (each with that support's estimate of tick k − 1), and the estimates of
+//!   tick k − 1 of the supports just beyond its range;
+//! - [`Frame::Up`] (host → plant host): every command its supports sent for tick k (each with
+//!   the estimate it was computed from).
 //!
 //! Around them: `Hello` / `Welcome` / `Refused` at start (the fingerprint check), `Ready` once
 //! the host's supports have joined, and `Stop` when the run ends.
@@ -18,7 +19,7 @@ use serde::{Deserialize, Serialize};
 use crate::messages::{Command, Estimate, Measurement, PROTOCOL_VERSION};
 
 /// Version of the frame layout; a frame of another version is refused.
-pub const FRAME_VERSION: u32 = 1;
+pub const FRAME_VERSION: u32 = 2;
 
 /// The Zenoh key a host receives its frames on (`down`) and sends them on (`up`).
 pub fn key(face: &str, host: &str, direction: Direction) -> String {
@@ -66,12 +67,18 @@ impl FrameHeader {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Frame {
     /// Host → plant host, repeated until answered: "I am host `name`, with this config".
-    Hello { name: String },
+    Hello {
+        name: String,
+    },
     /// Plant host → host: the run it joins (the run id is in the header), and whether the
     /// plant runs on the wall clock (then the host's processes ask for real-time scheduling).
-    Welcome { realtime: bool },
+    Welcome {
+        realtime: bool,
+    },
     /// Plant host → host: it may not join, and why.
-    Refused { why: String },
+    Refused {
+        why: String,
+    },
     /// Host → plant host: all its supports have joined its local face.
     Ready,
     Down {
@@ -80,7 +87,6 @@ pub enum Frame {
     },
     Up {
         commands: Vec<Command>,
-        estimates: Vec<Estimate>,
     },
     /// Plant host → host: the run is over.
     Stop,
@@ -190,11 +196,11 @@ mod tests {
 
     fn down() -> Envelope {
         let h = Header::new(3, 0xfeed, 7, 42, 0.042);
-        let m = Measurement::new(h, f64::NAN, -0.25, 2);
+        let m = Measurement::new(h, f64::NAN, -0.25, 2, None);
         Envelope {
             header: FrameHeader::new(0xfeed, 7, 1, 42),
             frame: Frame::Down {
-                measurements: vec![m, Measurement::new(h, 0.1 + 0.2, 1e-300, 0)],
+                measurements: vec![m, Measurement::new(h, 0.1 + 0.2, 1e-300, 0, None)],
                 estimates: vec![],
             },
         }

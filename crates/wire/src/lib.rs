@@ -10,8 +10,10 @@
 //! - every message is a fixed-size `#[repr(C)]` value with a versioned type name and starts
 //!   with a [`Header`]: protocol version, support id, config fingerprint, run id, tick, time;
 //! - data travels on iceoryx2 publish-subscribe only: `measurements` (plant → all, one slice per
-//!   tick), `support/<j>/command` (support j → plant) and `support/<j>/estimate` (support j →
-//!   its neighbours and monitors). Each support service has one publisher: its owner;
+//!   tick, entry j with support j's estimate of the tick before) and `support/<j>/command`
+//!   (support j → plant and monitors: its command with the estimate it was computed from). A
+//!   support sends one sample and receives one per tick; its neighbours' estimates reach it
+//!   through the plant's slice. Each command service has one publisher: its owner;
 //! - the wake-up is the [`sync::LockstepBlock`]: the plant bumps one futex word per tick, each
 //!   support bumps a done counter after it has published; the last one wakes the plant.
 //!
@@ -28,11 +30,8 @@ pub mod sync;
 pub use error::WireError;
 pub use messages::{
     Command, CommandStatus, DecodedCommand, Estimate, Expect, FaceDescription, Header, Measurement,
-    PROTOCOL_VERSION, Rejected,
+    PROTOCOL_VERSION, Planning, Rejected,
 };
-pub use ports::{
-    CommandReceiver, CommandSender, EstimateReceiver, EstimateSender, MeasurementReceiver,
-    MeasurementSender,
-};
+pub use ports::{CommandReceiver, CommandSender, MeasurementReceiver, MeasurementSender, Reading};
 pub use services::{FaceName, FaceServices};
 pub use sync::LockstepBlock;

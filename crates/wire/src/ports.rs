@@ -7,7 +7,7 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 
 use crate::error::WireError;
-use crate::messages::{Command, Estimate, Measurement};
+use crate::messages::{Command, Estimate, Expect, Measurement};
 
 fn failed<E: core::fmt::Debug>(what: &'static str, service: &str, e: E) -> WireError {
     WireError::Iceoryx {
@@ -72,8 +72,6 @@ impl<T: core::fmt::Debug + Copy + ZeroCopySend + 'static> Receiver<T> {
 
 pub type CommandSender = Sender<Command>;
 pub type CommandReceiver = Receiver<Command>;
-pub type EstimateSender = Sender<Estimate>;
-pub type EstimateReceiver = Receiver<Estimate>;
 
 /// The plant's publisher of the tick's measurement slice (one entry per support).
 #[derive(Debug)]
@@ -141,18 +139,47 @@ impl MeasurementReceiver {
         Ok(newest)
     }
 
-    /// Drain every buffered slice; the newest one's entry for `support`, if any came.
-    pub fn latest(&self, support: usize) -> Result<Option<Measurement>, WireError> {
+    /// Drain every buffered slice; from the newest, `support`'s entry and its neighbours'
+    /// estimates, if any came. Only those three entries are read, in place.
+    pub fn latest(&self, support: usize) -> Result<Option<Reading>, WireError> {
         let mut newest = None;
         while let Some(sample) = self
             .subscriber
             .receive()
             .map_err(|e| failed("receive", &self.service, e))?
         {
-            if let Some(m) = sample.payload().get(support) {
-                newest = Some(*m);
+            let entries = sample.payload();
+            if let Some(m) = entries.get(support) {
+                let around = |i: Option<usize>| i.and_then(|i| entries.get(i)?.previous());
+                newest = Some(Reading {
+                    measurement: *m,
+                    neighbours: [around(support.checked_sub(1)), around(Some(support + 1))],
+                });
             }
         }
         Ok(newest)
+    }
+}
+
+/// What a support reads of one tick's slice: its own entry, and the estimates the plant holds
+/// of its previous and next neighbour (None at the face's ends or when it holds none).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reading {
+    pub measurement: Measurement,
+    pub neighbours: [Option<Estimate>; 2],
+}
+
+impl Reading {
+    /// The neighbours' estimates of `tick` of this run, as the controller takes them; one the
+    /// plant did not take in time (an older tick) is stale: None.
+    pub fn neighbours_of(
+        &self,
+        tick: u64,
+        expect: Expect,
+    ) -> [Option<control::NeighbourEstimate>; 2] {
+        self.neighbours.map(|e| {
+            e.filter(|e| e.header.tick == tick && e.header.check(expect).is_ok())
+                .map(|e| e.neighbour())
+        })
     }
 }

@@ -6,10 +6,9 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::prelude::*;
 
 use crate::error::WireError;
-use crate::messages::{Command, Estimate, FaceDescription, Measurement};
+use crate::messages::{Command, FaceDescription, Measurement};
 use crate::ports::{
-    CommandReceiver, CommandSender, EstimateReceiver, EstimateSender, MeasurementReceiver,
-    MeasurementSender, Receiver, Sender,
+    CommandReceiver, CommandSender, MeasurementReceiver, MeasurementSender, Receiver, Sender,
 };
 
 /// Extra subscribers and nodes on every service for monitors (a Python view, `longwall` tools).
@@ -45,10 +44,6 @@ impl FaceName {
 
     pub fn command(&self, support: usize) -> String {
         format!("longwall/{}/support/{support}/command", self.0)
-    }
-
-    pub fn estimate(&self, support: usize) -> String {
-        format!("longwall/{}/support/{support}/estimate", self.0)
     }
 
     /// What the face is (supports, control period, fingerprint, run id), for monitors.
@@ -241,7 +236,8 @@ impl FaceServices {
         Ok(MeasurementReceiver::new(subscriber, name))
     }
 
-    /// The support's own command publisher (one subscriber: the plant; no history).
+    /// The support's own command publisher (one subscriber, the plant, and the monitor slots;
+    /// no history).
     pub fn command_sender(&self, support: usize) -> Result<CommandSender, WireError> {
         let name = self.face.command(support);
         let factory = self.service::<Command>(&name, 1, 0)?;
@@ -268,20 +264,6 @@ impl FaceServices {
     pub fn description_receiver(&self) -> Result<Receiver<FaceDescription>, WireError> {
         let name = self.face.description();
         let factory = self.service::<FaceDescription>(&name, 0, 1)?;
-        Self::receiver(name, factory)
-    }
-
-    /// The support's own estimate publisher (subscribers: its two neighbours; the last estimate
-    /// kept for late subscribers and monitors).
-    pub fn estimate_sender(&self, support: usize) -> Result<EstimateSender, WireError> {
-        let name = self.face.estimate(support);
-        let factory = self.service::<Estimate>(&name, 2, 1)?;
-        self.own_sender(support, name, factory)
-    }
-
-    pub fn estimate_receiver(&self, support: usize) -> Result<EstimateReceiver, WireError> {
-        let name = self.face.estimate(support);
-        let factory = self.service::<Estimate>(&name, 2, 1)?;
         Self::receiver(name, factory)
     }
 }

@@ -1,10 +1,11 @@
 //! `longwall-host agent --name B`: the plant's stand-in on host B. Its supports see an ordinary
 //! face (their own lockstep block and iceoryx2 services, under the local face name
 //! `<face>-<B>`). Per tick it takes one `Down` frame (measurement k for its supports, and the
-//! estimates of tick k − 1 of the supports just beyond its range), publishes them locally,
-//! wakes its supports, waits for them as the plant would (a silent one is lost after
-//! `runtime.liveness_ms`), and answers with one `Up` frame: every command its supports sent,
-//! and the estimates of tick k of its range's end supports.
+//! estimates of tick k − 1 of the supports just beyond its range), publishes them locally as
+//! one slice (the estimates in the entries beyond the range, where the supports at the range's
+//! ends read them), wakes its supports, waits for them as the plant would (a silent one is lost
+//! after `runtime.liveness_ms`), and answers with one `Up` frame: every command its supports
+//! sent, each with its estimate.
 //!
 //! Phases: [`Agent::start`] (the handshake, the local face, every local support joined),
 //! [`Agent::run`] (one [`Agent::tick`] per `Down`), [`Agent::finish`].
@@ -17,13 +18,12 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, bail};
 use clap::Parser;
 use runtime::args::FaceProcess;
-use runtime::support::Neighbour;
 use scenario::ValidConfig;
 use wire::hosts::{Direction, Envelope, Frame, FrameExpect, FrameHeader, key};
 use wire::sync::tick::DoneOutcome;
 use wire::{
-    Command, CommandReceiver, CommandStatus, Estimate, EstimateSender, Expect, FaceName,
-    FaceServices, Header, LockstepBlock, Measurement, MeasurementSender,
+    Command, CommandReceiver, CommandStatus, Estimate, Expect, FaceName, FaceServices, Header,
+    LockstepBlock, Measurement, MeasurementSender,
 };
 
 use crate::link::{Link, open_session};
@@ -57,10 +57,6 @@ pub struct Agent {
     block: LockstepBlock,
     measurements: MeasurementSender,
     commands: Vec<CommandReceiver>,
-    /// The supports at this range's ends: the neighbouring hosts need their estimates.
-    edges: Vec<(usize, Neighbour)>,
-    /// The supports just beyond the range, whose estimates this agent publishes locally.
-    beyond: Vec<(usize, EstimateSender)>,
     live: Vec<bool>,
     support_wait: Duration,
     silence: Duration,
@@ -150,16 +146,6 @@ impl Agent {
             .clone()
             .map(|j| services.command_receiver(j))
             .collect::<Result<Vec<_>, _>>()?;
-        let edges = spec
-            .ends()
-            .into_iter()
-            .map(|j| Ok((j, Neighbour::new(services.estimate_receiver(j)?))))
-            .collect::<Result<Vec<_>>>()?;
-        let beyond = spec
-            .beyond(n)
-            .into_iter()
-            .map(|j| Ok((j, services.estimate_sender(j)?)))
-            .collect::<Result<Vec<_>>>()?;
         tracing::info!(
             host = args.name,
             face = face.as_str(),
@@ -199,8 +185,6 @@ impl Agent {
             block,
             measurements,
             commands,
-            edges,
-            beyond,
             support_wait: support_wait(liveness),
             silence: silence_limit(liveness),
             link_delay: Duration::from_micros(args.link_delay_us),
@@ -258,22 +242,24 @@ impl Agent {
             ));
             return Ok(());
         }
-        for e in estimates {
-            if let Some((_, sender)) = self
-                .beyond
-                .iter()
-                .find(|(j, _)| *j == e.header.support as usize)
-            {
-                sender.send(*e)?;
-            }
-        }
         let t_s = self.config.tick_time_s(k);
         let (fingerprint, run) = (self.expect.fingerprint, self.expect.run);
         self.measurements.send(|j| {
             if self.range.contains(&j) {
                 measurements[j - first]
             } else {
-                Measurement::new(Header::new(j, fingerprint, run, k, t_s), f64::NAN, 0.0, 0)
+                // Not a support of this host: only its estimate, if it is a neighbour.
+                let estimate = estimates
+                    .iter()
+                    .find(|e| e.header.support as usize == j)
+                    .copied();
+                Measurement::new(
+                    Header::new(j, fingerprint, run, k, t_s),
+                    f64::NAN,
+                    0.0,
+                    0,
+                    estimate,
+                )
             }
         })?;
         let waiting: Vec<usize> = self
@@ -314,21 +300,12 @@ impl Agent {
                     || sent.iter().any(|c| c.header.tick == k)
                     || (holder != 0 && wire::process::alive(holder)));
         }
-        let mut edge_estimates = Vec::with_capacity(self.edges.len());
-        for (_, n) in &mut self.edges {
-            if let Some(e) = n.estimate_of(k, self.expect)? {
-                edge_estimates.push(e);
-            }
-        }
         if !self.link_delay.is_zero() {
             std::thread::sleep(self.link_delay);
         }
         self.link.send(&Envelope {
             header: FrameHeader::new(fingerprint, run, self.link.expect.host, k),
-            frame: Frame::Up {
-                commands,
-                estimates: edge_estimates,
-            },
+            frame: Frame::Up { commands },
         })
     }
 

@@ -1,9 +1,10 @@
 //! `longwall-host gateway`: beside the plant on the first host, the stand-in for every support
 //! that runs elsewhere. It joins the plant's lockstep block as those supports, and per tick
-//! sends each remote host one `Down` frame (its measurements of tick k, and the estimates of
-//! tick k − 1 of the supports just beyond its range, from this host or another), waits for its
-//! `Up`, publishes the commands and end estimates in it on this host's services as the remote
-//! supports would, and completes their slots. The plant cannot tell a remote support from a
+//! sends each remote host one `Down` frame (its entries of tick k's measurement slice, and the
+//! estimates of tick k − 1 of the supports just beyond its range, which that slice holds too),
+//! waits for its `Up`, publishes the commands in it on this host's services as the remote
+//! supports would (each carries its estimate, which the plant hands on to the neighbours), and
+//! completes their slots. The plant cannot tell a remote support from a
 //! local one; it does not link Zenoh.
 //!
 //! A host that stays silent for [`silence_limit`] ends the run: the gateway writes the reason
@@ -12,7 +13,6 @@
 //! Phases: [`Gateway::start`] (the plant's block, every remote host greeted and ready, its
 //! slots joined), [`Gateway::run`] (one [`Gateway::tick`] per generation), [`Gateway::finish`].
 
-use std::collections::HashMap;
 use std::ops::RangeInclusive;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -22,14 +22,12 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, bail};
 use clap::Parser;
 use runtime::args::FaceProcess;
-use runtime::support::Neighbour;
 use scenario::ValidConfig;
 use scenario::summary::TickPercentiles;
 use serde::Serialize;
 use wire::hosts::{Direction, Envelope, Frame, FrameExpect, FrameHeader, key};
 use wire::{
-    CommandSender, Estimate, EstimateSender, Expect, FaceName, FaceServices, LockstepBlock,
-    Measurement, MeasurementReceiver,
+    CommandSender, Expect, FaceName, FaceServices, LockstepBlock, Measurement, MeasurementReceiver,
 };
 
 mod handshake;
@@ -54,8 +52,6 @@ struct Remote {
     link: Link,
     /// This host's publishers for the remote supports' commands, in range order.
     commands: Vec<CommandSender>,
-    /// ... and for the estimates of its range's ends.
-    estimates: Vec<(usize, EstimateSender)>,
     /// The supports just beyond its range, whose estimates of the tick before go down to it.
     beyond: Vec<usize>,
     /// Send of `Down` to arrival of its `Up`, µs, per tick.
@@ -88,10 +84,6 @@ pub struct Gateway {
     block: LockstepBlock,
     measurements: MeasurementReceiver,
     remotes: Vec<Remote>,
-    /// This host's supports whose estimates a remote host needs.
-    local_edges: Vec<(usize, Neighbour)>,
-    /// The newest end estimates that came from the remote hosts, by support.
-    remote_edges: HashMap<usize, Estimate>,
     silence: Duration,
     stop: Arc<AtomicBool>,
     out: PathBuf,
@@ -162,30 +154,15 @@ impl Gateway {
                 .clone()
                 .map(|j| services.command_sender(j))
                 .collect::<Result<Vec<_>, _>>()?;
-            let estimates = h
-                .ends()
-                .into_iter()
-                .map(|j| Ok((j, services.estimate_sender(j)?)))
-                .collect::<Result<Vec<_>>>()?;
             remotes.push(Remote {
                 name: h.name.clone(),
                 endpoint: h.endpoint.clone(),
                 range,
                 link,
                 commands,
-                estimates,
                 beyond: h.beyond(n),
                 round_trip_us: Vec::new(),
             });
-        }
-        let local = config.local_supports(0);
-        let mut local_edges = Vec::new();
-        for r in &remotes {
-            for &j in &r.beyond {
-                if local.contains(&j) && local_edges.iter().all(|(i, _)| *i != j) {
-                    local_edges.push((j, Neighbour::new(services.estimate_receiver(j)?)));
-                }
-            }
         }
         let measurements = services.measurement_receiver()?;
         let mut this = Self {
@@ -196,8 +173,6 @@ impl Gateway {
             block,
             measurements,
             remotes,
-            local_edges,
-            remote_edges: HashMap::new(),
             stop,
             out: args.out.clone(),
             _session: session,
@@ -269,21 +244,13 @@ impl Gateway {
         }
         let sent = Instant::now();
         for r in &mut self.remotes {
-            let mut estimates = Vec::new();
-            for &j in &r.beyond {
-                let of_last_tick = match self.local_edges.iter_mut().find(|(i, _)| *i == j) {
-                    Some((_, neighbour)) => match k.checked_sub(1) {
-                        Some(p) => neighbour.estimate_of(p, self.expect)?,
-                        None => None,
-                    },
-                    None => self
-                        .remote_edges
-                        .get(&j)
-                        .filter(|e| Some(e.header.tick) == k.checked_sub(1))
-                        .copied(),
-                };
-                estimates.extend(of_last_tick);
-            }
+            // Whether they run here or on a third host, the plant took their commands of
+            // tick k − 1 and holds their estimates in this slice.
+            let estimates = r
+                .beyond
+                .iter()
+                .filter_map(|&j| slice[j].previous())
+                .collect();
             r.link.send(&Envelope {
                 header: FrameHeader::new(
                     self.expect.fingerprint,
@@ -299,7 +266,7 @@ impl Gateway {
         }
         for r in &mut self.remotes {
             let deadline = Instant::now() + self.silence;
-            let (commands, estimates) = loop {
+            let commands = loop {
                 let Some(e) = r.link.receive_until(deadline)? else {
                     bail!(
                         "host `{}` ({}) sent nothing for {} ms at tick {k}: its agent died or the link dropped; its supports {}..={} are lost",
@@ -311,10 +278,7 @@ impl Gateway {
                     );
                 };
                 match e.frame {
-                    Frame::Up {
-                        commands,
-                        estimates,
-                    } if e.header.tick == k => break (commands, estimates),
+                    Frame::Up { commands } if e.header.tick == k => break commands,
                     other => r.link.refuse(format!(
                         "frame of tick {} during tick {k}: {}",
                         e.header.tick,
@@ -332,19 +296,6 @@ impl Gateway {
                     None => r.link.refuse(format!(
                         "a command of support {}, not one of host `{}`",
                         c.header.support, r.name
-                    )),
-                }
-            }
-            for e in estimates {
-                let j = e.header.support as usize;
-                match r.estimates.iter().find(|(i, _)| *i == j) {
-                    Some((_, sender)) => {
-                        sender.send(e)?;
-                        self.remote_edges.insert(j, e);
-                    }
-                    None => r.link.refuse(format!(
-                        "an estimate of support {j}, not an end of host `{}`",
-                        r.name
                     )),
                 }
             }

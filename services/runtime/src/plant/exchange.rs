@@ -1,4 +1,5 @@
-//! The plant's side of a tick over the wire: publish the measurements, wake the supports
+//! The plant's side of a tick over the wire: publish the measurements (entry j with support
+//! j's estimate of the tick before, which its neighbours read there), wake the supports
 //! through the lockstep block, record the previous tick while they compute, wait for them, and
 //! take each one's command — or the safe command (u = 0) for a support that is lost, late or
 //! wrong. Everything the plant learns about the supports as processes (missed and rejected
@@ -12,7 +13,7 @@ use engine::support::StepReport;
 use engine::{Supports, TickInput, TickOutputs};
 use scenario::summary::{Faults, Resumed};
 use wire::sync::tick::DoneOutcome;
-use wire::{CommandReceiver, CommandStatus, Expect, Header, LockstepBlock, Measurement};
+use wire::{CommandReceiver, CommandStatus, Estimate, Expect, Header, LockstepBlock, Measurement};
 use wire::{MeasurementSender, Rejected};
 
 use super::realtime::RealtimeCounters;
@@ -58,6 +59,9 @@ struct SupportSide {
     degraded: bool,
     /// Real time: the newest valid command held.
     held: Option<wire::DecodedCommand>,
+    /// The estimate of its newest valid command: entry j of the next slice hands it to the
+    /// neighbours.
+    previous: Option<Estimate>,
 }
 
 /// The plant's [`Supports`]: N support processes behind the wire.
@@ -172,7 +176,11 @@ impl WireSupports {
         let mut stopping = false;
         let mut problem: Option<Rejected> = None;
         while let Some(c) = self.commands[j].receive()? {
-            match c.decode(self.expect, tick, self.limit_v, late_ok) {
+            let decoded = c.decode(self.expect, tick, self.limit_v, late_ok);
+            if decoded.is_ok() {
+                self.sides[j].previous = Some(c.estimate());
+            }
+            match decoded {
                 Ok(d) if d.status == CommandStatus::Stopping => stopping = true,
                 Ok(d) => found = Some(d),
                 Err(why) => {
@@ -345,6 +353,7 @@ impl Supports for WireSupports {
                 measurements[j],
                 sides[j].last_valid_v,
                 u32::try_from(missed).unwrap_or(u32::MAX),
+                sides[j].previous,
             )
         })?;
         let published = Instant::now();

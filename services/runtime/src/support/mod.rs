@@ -1,14 +1,11 @@
 //! `longwall-support --id j`: one support's controller. It sleeps on the lockstep block, reads
-//! its measurement and its neighbour's estimate of tick k−1, steps its controller, and
-//! publishes its estimate and then its command.
+//! its measurement and its neighbours' estimates of tick k−1 (all three from the plant's one
+//! slice), steps its controller, and publishes its command, which carries its estimate.
 //!
 //! Phases: [`Support::start`] (config, plant, ports, join, checkpoint), [`Support::run`] (one
 //! [`Support::tick`] per generation) and the safe exit ([`Support::leave`]).
 
 mod checkpoint;
-mod neighbour;
-
-pub use neighbour::Neighbour;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -22,8 +19,8 @@ use engine::checkpoint::Owner;
 use engine::support::{Joining, SupportLogic};
 use scenario::ValidConfig;
 use wire::{
-    Command, CommandSender, Estimate, EstimateSender, Expect, FaceName, FaceServices, Header,
-    LockstepBlock, MeasurementReceiver,
+    Command, CommandSender, Expect, FaceName, FaceServices, Header, LockstepBlock,
+    MeasurementReceiver, Planning,
 };
 
 use crate::args::FaceProcess;
@@ -144,10 +141,7 @@ pub struct Support {
     expect: Expect,
     block: LockstepBlock,
     commands: CommandSender,
-    estimates: EstimateSender,
     measurements: MeasurementReceiver,
-    /// The previous and the next neighbour (None at the face's ends).
-    neighbours: [Option<Neighbour>; 2],
     logic: SupportLogic,
     checkpoints: Option<checkpoint::Writer>,
     stop: Arc<AtomicBool>,
@@ -194,17 +188,7 @@ impl Support {
         let services =
             FaceServices::join(&face, &format!("support-{id}"), config.face.max_supports)?;
         let commands = own_sender(&block, &face, id, || services.command_sender(id))?;
-        let estimates = own_sender(&block, &face, id, || services.estimate_sender(id))?;
         let measurements = services.measurement_receiver()?;
-        let neighbour = |i: Option<usize>| -> Result<Option<Neighbour>> {
-            Ok(i.map(|i| services.estimate_receiver(i))
-                .transpose()?
-                .map(Neighbour::new))
-        };
-        let neighbours = [
-            neighbour(id.checked_sub(1))?,
-            neighbour(Some(id + 1).filter(|&i| i < n))?,
-        ];
         block
             .join(id)
             .with_context(|| format!("support {id} cannot join face `{}`", face.as_str()))?;
@@ -244,9 +228,7 @@ impl Support {
             expect,
             block,
             commands,
-            estimates,
             measurements,
-            neighbours,
             checkpoints,
             stop,
             last_tick: None,
@@ -291,14 +273,15 @@ impl Support {
         Ok(())
     }
 
-    /// This generation's tick: read, step, publish estimate then command, checkpoint. False if
+    /// This generation's tick: read, step, publish the command (with its estimate). False if
     /// there was no new tick to step.
     fn tick(&mut self, stamps: &mut Stamps) -> Result<bool> {
         let id = self.id;
         // No new frame: this generation repeats the last tick (the plant moved on without us).
-        let Some(m) = self.measurements.latest(id)? else {
+        let Some(reading) = self.measurements.latest(id)? else {
             return Ok(false);
         };
+        let m = reading.measurement;
         if let Err(why) = m.header.check(self.expect) {
             bail!("support {id}: measurement refused: {why}");
         }
@@ -306,14 +289,10 @@ impl Support {
         if self.last_tick == Some(k) {
             return Ok(false);
         }
-        let mut neighbours = [None; 2];
-        if let Some(p) = k.checked_sub(1) {
-            for (seen, n) in neighbours.iter_mut().zip(&mut self.neighbours) {
-                if let Some(n) = n {
-                    *seen = n.estimate_of(p, self.expect)?.map(|e| e.neighbour());
-                }
-            }
-        }
+        let neighbours = match k.checked_sub(1) {
+            Some(p) => reading.neighbours_of(p, self.expect),
+            None => [None; 2],
+        };
         let t = self.config.tick_time_s(k);
         if self.last_tick.is_none() && k > 0 {
             // Joining a running face: take over where the ram is, from the plant's last valid
@@ -338,15 +317,14 @@ impl Support {
             );
         }
         let header = Header::new(id, self.expect.fingerprint, self.expect.run, k, t);
-        self.estimates.send(Estimate::new(
-            header,
-            &out,
-            self.logic.planned_m(t),
-            &report.governor,
-        ))?;
+        let planning = Planning {
+            planned_m: self.logic.planned_m(t),
+            governor: report.governor,
+        };
         self.commands.send(Command::new(
             header,
             &out,
+            &planning,
             self.logic.degraded(),
             report.neighbour_stale,
         ))?;
@@ -377,8 +355,9 @@ impl Support {
         });
     }
 
-    /// Leave the face in the safe state: valve centred, said on both services for whoever
-    /// listens (the plant stops waiting for a `Stopping` support at once).
+    /// Leave the face in the safe state: valve centred, said on the command service (the plant
+    /// stops waiting for a `Stopping` support at once, and hands its neighbours an idle
+    /// estimate).
     pub fn leave(self) {
         let tick = self.last_tick.map_or(0, |k| k + 1);
         let header = Header::new(
@@ -388,15 +367,8 @@ impl Support {
             tick,
             self.config.tick_time_s(tick),
         );
-        let safe = control::ControlOutput::default();
-        let t = self.config.tick_time_s(tick);
-        let _ = self.estimates.send(Estimate::new(
-            header,
-            &safe,
-            self.logic.planned_m(t),
-            &control::governor::GovernorReport::default(),
-        ));
-        let _ = self.commands.send(Command::stopping(header));
+        let planned_m = self.logic.planned_m(self.config.tick_time_s(tick));
+        let _ = self.commands.send(Command::stopping(header, planned_m));
         self.block.leave(self.id);
         tracing::info!(
             support = self.id,

@@ -110,7 +110,8 @@ fn iceoryx2_exchange(
     let mut raw = Vec::with_capacity(samples as usize);
     for k in 0..samples {
         let sent = wire::process::monotonic_ns();
-        sender.send(|_| Measurement::new(Header::new(0, 0, 0, k, sent as f64), 0.0, 0.0, 0))?;
+        sender
+            .send(|_| Measurement::new(Header::new(0, 0, 0, k, sent as f64), 0.0, 0.0, 0, None))?;
         let g = block.begin_tick(1);
         if block.wait_done_spinning(g, &[0], Duration::from_secs(5), spin)
             != wire::sync::tick::DoneOutcome::AllDone
@@ -225,10 +226,11 @@ pub fn peer(args: &PeerArgs) -> Result<ExitCode> {
                 let m = measurements.latest(0)?;
                 let received = wire::process::monotonic_ns();
                 let m = m.context("woken without a measurement")?;
-                let header = Header::new(0, 0, 0, m.header.tick, received as f64);
+                let header = Header::new(0, 0, 0, m.measurement.header.tick, received as f64);
                 commands.send(Command::new(
                     header,
                     &control::ControlOutput::default(),
+                    &wire::Planning::default(),
                     None,
                     false,
                 ))?;
