@@ -4,10 +4,16 @@
 
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 
 use crate::error::WireError;
 use crate::messages::{Command, Estimate, Expect, Measurement};
+
+fn connect(port: &impl UpdateConnections, service: &str) -> Result<(), WireError> {
+    port.update_connections()
+        .map_err(|e| failed("update connections", service, e))
+}
 
 fn failed<E: core::fmt::Debug>(what: &'static str, service: &str, e: E) -> WireError {
     WireError::Iceoryx {
@@ -43,13 +49,11 @@ impl<T: core::fmt::Debug + Copy + ZeroCopySend + 'static> Sender<T> {
             .map_err(|e| failed("send", &self.service, e))
     }
 
-    /// Connect subscribers that came since the last send: they get the kept sample (history)
-    /// now rather than at the next send. For a publisher that sends once and keeps it.
-    pub fn connect_late_subscribers(&self) -> Result<(), WireError> {
-        use iceoryx2::port::update_connections::UpdateConnections;
-        self.publisher
-            .update_connections()
-            .map_err(|e| failed("update connections", &self.service, e))
+    /// Connect the subscribers that came since the last send now, not at the next send: a late
+    /// one gets the kept sample (history) at once, and the first send of a tick costs no more
+    /// than any other (see [`Receiver::connect_now`]).
+    pub fn connect_now(&self) -> Result<(), WireError> {
+        connect(&self.publisher, &self.service)
     }
 }
 
@@ -59,6 +63,13 @@ impl<T: core::fmt::Debug + Copy + ZeroCopySend + 'static> Receiver<T> {
             subscriber,
             service,
         }
+    }
+
+    /// Connect to the publishers there are now, not at the first receive. A port's first
+    /// connection maps the other side's segments; a face connects every port before its first
+    /// tick, which it would otherwise pay for (tens of ms with hundreds of processes).
+    pub fn connect_now(&self) -> Result<(), WireError> {
+        connect(&self.subscriber, &self.service)
     }
 
     /// The next buffered message, if any.
@@ -94,6 +105,11 @@ impl MeasurementSender {
         }
     }
 
+    /// See [`Sender::connect_now`].
+    pub fn connect_now(&self) -> Result<(), WireError> {
+        connect(&self.publisher, &self.service)
+    }
+
     /// Publish one slice, entry j being `entry(j)`.
     pub fn send(&self, entry: impl FnMut(usize) -> Measurement) -> Result<(), WireError> {
         let sample = self
@@ -124,6 +140,11 @@ impl MeasurementReceiver {
             subscriber,
             service,
         }
+    }
+
+    /// See [`Receiver::connect_now`].
+    pub fn connect_now(&self) -> Result<(), WireError> {
+        connect(&self.subscriber, &self.service)
     }
 
     /// Drain every buffered slice; the newest one whole, if any came.

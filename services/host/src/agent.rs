@@ -167,6 +167,11 @@ impl Agent {
             }
             std::thread::sleep(Duration::from_millis(2));
         }
+        // As the plant does: the first tick costs what any tick does.
+        measurements.connect_now()?;
+        for c in &commands {
+            c.connect_now()?;
+        }
         link.send(&Envelope {
             header: FrameHeader::new(config.fingerprint(), run, index, 0),
             frame: Frame::Ready,

@@ -165,6 +165,11 @@ impl Gateway {
             });
         }
         let measurements = services.measurement_receiver()?;
+        // The plant's ports are there: connect now, not in the first tick.
+        measurements.connect_now()?;
+        for sender in remotes.iter().flat_map(|r| &r.commands) {
+            sender.connect_now()?;
+        }
         let mut this = Self {
             silence: silence_limit(Duration::from_millis(config.runtime.liveness_ms)),
             config,

@@ -359,7 +359,7 @@ impl Supports for WireSupports {
         let published = Instant::now();
         stamp[1] = wire::process::monotonic_ns();
         if tick.is_multiple_of(DESCRIPTION_EVERY_TICKS) {
-            self.description.connect_late_subscribers()?;
+            self.description.connect_now()?;
         }
         self.wait_list.clear();
         self.wait_list

@@ -162,6 +162,12 @@ impl Plant {
             }
             std::thread::sleep(Duration::from_millis(2));
         }
+        // Every support connected its ports before it joined; the plant's side now, so that the
+        // first tick costs what any tick does.
+        sender.connect_now()?;
+        for c in &commands {
+            c.connect_now()?;
+        }
         let startup_s = started.elapsed().as_secs_f64();
         tracing::info!(startup_s, "all {n} supports joined");
         let liveness =

@@ -189,6 +189,10 @@ impl Support {
             FaceServices::join(&face, &format!("support-{id}"), config.face.max_supports)?;
         let commands = own_sender(&block, &face, id, || services.command_sender(id))?;
         let measurements = services.measurement_receiver()?;
+        // The plant's ports are there (it opens them before its block): connect now rather
+        // than in this support's first tick, which every support would otherwise wait for.
+        commands.connect_now()?;
+        measurements.connect_now()?;
         block
             .join(id)
             .with_context(|| format!("support {id} cannot join face `{}`", face.as_str()))?;
