@@ -204,3 +204,41 @@ impl Reading {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::messages::{Header, Planning};
+
+    const EXPECT: Expect = Expect {
+        fingerprint: 7,
+        run: 99,
+    };
+
+    fn estimate(support: usize, run: u64, tick: u64) -> Estimate {
+        let out = control::ControlOutput {
+            active: true,
+            ..control::ControlOutput::default()
+        };
+        let header = Header::new(support, 7, run, tick, tick as f64 * 1e-3);
+        Command::new(header, &out, &Planning::default(), None, false).estimate()
+    }
+
+    #[test]
+    fn a_neighbour_counts_only_with_its_estimate_of_the_tick_asked_for_and_of_this_run() {
+        let reading = |previous: Option<Estimate>, next: Option<Estimate>| Reading {
+            measurement: Measurement::new(Header::new(3, 7, 99, 6, 0.006), 0.1, 0.0, 0, None),
+            neighbours: [previous, next],
+        };
+        let both = reading(Some(estimate(2, 99, 5)), Some(estimate(4, 99, 5)));
+        let [p, n] = both.neighbours_of(5, EXPECT);
+        assert!(p.is_some_and(|p| p.active) && n.is_some_and(|n| n.t_s == 0.005));
+        let stale = reading(Some(estimate(2, 99, 4)), Some(estimate(4, 98, 5)));
+        assert_eq!(
+            stale.neighbours_of(5, EXPECT),
+            [None, None],
+            "an older tick is stale, another run's is refused"
+        );
+        assert_eq!(reading(None, None).neighbours_of(5, EXPECT), [None, None]);
+    }
+}

@@ -27,17 +27,6 @@ impl HostSpec {
         self.supports[0]..=self.supports[1]
     }
 
-    /// The supports at this host's range's ends (one, for a range of one): the neighbouring
-    /// hosts need their estimates.
-    pub fn ends(&self) -> Vec<usize> {
-        let [first, last] = self.supports;
-        if first == last {
-            vec![first]
-        } else {
-            vec![first, last]
-        }
-    }
-
     /// The supports just beyond this host's range on a face of `n` supports: their estimates
     /// come from the neighbouring hosts.
     pub fn beyond(&self, n: usize) -> Vec<usize> {
@@ -186,21 +175,15 @@ mod tests {
     }
 
     #[test]
-    fn a_hosts_neighbours_are_its_ends_and_the_supports_beyond_them() {
+    fn a_hosts_neighbours_are_the_supports_just_beyond_its_range() {
         let c = two_hosts([0, 3], [4, 9]);
-        assert_eq!(
-            (c.hosts[0].ends(), c.hosts[0].beyond(10)),
-            (vec![0, 3], vec![4])
-        );
-        assert_eq!(
-            (c.hosts[1].ends(), c.hosts[1].beyond(10)),
-            (vec![4, 9], vec![3])
-        );
+        assert_eq!(c.hosts[0].beyond(10), vec![4]);
+        assert_eq!(c.hosts[1].beyond(10), vec![3]);
         let one = HostSpec {
             supports: [5, 5],
             ..c.hosts[1].clone()
         };
-        assert_eq!((one.ends(), one.beyond(10)), (vec![5], vec![4, 6]));
+        assert_eq!(one.beyond(10), vec![4, 6]);
     }
 
     #[test]
