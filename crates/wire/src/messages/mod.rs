@@ -29,6 +29,11 @@ mod tests {
         }
     }
 
+    /// A command of [`output`] without plan, degradation or stale neighbour.
+    fn healthy(header: Header) -> Command {
+        Command::new(header, &output(), &Planning::default(), None, false)
+    }
+
     const EXPECT: Expect = Expect {
         fingerprint: 7,
         run: 99,
@@ -117,14 +122,7 @@ mod tests {
             bare.previous.header.check(EXPECT).is_err(),
             "the placeholder passes no check"
         );
-        let e = Command::new(
-            Header::new(4, 7, 99, 5, 0.005),
-            &output(),
-            &Planning::default(),
-            None,
-            false,
-        )
-        .estimate();
+        let e = healthy(Header::new(4, 7, 99, 5, 0.005)).estimate();
         let full = Measurement::new(header, 0.5, 1.0, 0, Some(e));
         let held = full.previous().expect("an estimate");
         assert_eq!((held.header, held.z, held.flags), (e.header, e.z, e.flags));
@@ -132,13 +130,7 @@ mod tests {
 
     #[test]
     fn bad_commands_are_named() {
-        let good = Command::new(
-            Header::new(0, 7, 99, 5, 0.0),
-            &output(),
-            &Planning::default(),
-            None,
-            false,
-        );
+        let good = healthy(Header::new(0, 7, 99, 5, 0.0));
         assert!(good.decode(EXPECT, 5, 10.0, false).is_ok());
         assert!(
             good.decode(EXPECT, 6, 10.0, true).is_ok(),
