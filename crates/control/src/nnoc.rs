@@ -16,6 +16,7 @@ use crate::controller::{
 };
 use crate::hosmo::{Hosmo, HosmoForm, HosmoTuning};
 use crate::nndo::{Nndo, NndoTuning};
+use crate::sampled::{SampledObserver, SensorTiming};
 use crate::trajectory::Trajectory;
 
 /// Every number of one NNOC design.
@@ -157,23 +158,24 @@ impl NnocTuning {
 }
 
 /// The loop's fastest pole times the sensor's delay may not exceed this: a pole at ω under a
-/// delay τ loses ωτ rad of phase, and a quarter radian (14°) keeps the backstepping loop's
-/// design margins. A sensor read every tick has τ = 0 and never lowers a tuning.
-pub const POLE_DELAY_PRODUCT: f64 = 0.25;
+/// delay τ loses ωτ rad of phase. Half a radian (29°), measured with the multi-rate observer
+/// (`crate::sampled`), which predicts through the latency, on the healthy 40-support `longwall`
+/// face without cooperation and with sensors of 1–2 mm read every 100 ms: 0.25 left a lag of
+/// 5.3 mm (Ae) that the governor took for a ram that cannot follow, 1.0 brought the valve to its
+/// limit and left 2.4 mm of final straightness, 0.5 gave Ae 1.5–1.8 mm and 0.3–0.4 mm final
+/// (docs/control.md, "The sensor as installed"). A sensor read every tick has τ = 0 and never
+/// lowers a tuning.
+pub const POLE_DELAY_PRODUCT: f64 = 0.5;
 
 impl NnocTuning {
     /// This tuning slowed, if need be, for a sensor that reads every `period_s` with
     /// `latency_s` (its mean delay τ = latency + period/2: a held sample is half a period old
     /// on average). With the largest k above [`POLE_DELAY_PRODUCT`]/τ, the law is slowed by
-    /// c = (POLE_DELAY_PRODUCT/τ)/max k < 1: its gains k by c, its boundary layer (m/s²) by
-    /// c², and the differentiator's L by c. L is not scaled by c⁴, as a homogeneous stretch of
-    /// the differentiator in time would ask: L bounds |Φ̇|, and Φ carries the ram's hydraulic
-    /// damping −g1·u, whose rate follows the command whatever the loop's speed (with L·c⁴ the
-    /// observer lost Φ and diverged). L·c trades quantisation noise against lag; on the healthy
-    /// `longwall` face with 1 mm steps read every 50 ms it was the best of L·c⁰ … L·c³
-    /// (docs/control.md, "The sensor as installed"). The NNDO keeps its rates. A faster law
-    /// cannot be stabilised through that delay: it chatters on the held samples. Otherwise
-    /// the tuning is returned unchanged, bit for bit.
+    /// c = (POLE_DELAY_PRODUCT/τ)/max k < 1: its gains k by c and its boundary layer (m/s²) by
+    /// c². The NNDO keeps its rates: on the face ram Φ̂ carries the command's low frequencies
+    /// (Φ ≈ −g1·u while the ram runs at a steady speed), and slowed by c or c² it left the rams
+    /// standing. The observer is chosen by [`Nnoc::on_sensor`]. Otherwise the tuning is
+    /// returned unchanged, bit for bit.
     pub fn for_sensor_delay(self, period_s: f64, latency_s: f64) -> Self {
         let delay_s = latency_s + 0.5 * period_s;
         let fastest = self.law.k.iter().copied().fold(0.0, f64::max);
@@ -184,8 +186,6 @@ impl NnocTuning {
         let mut t = self;
         t.law.k = t.law.k.map(|k| k * c);
         t.law.boundary_layer *= c * c;
-        t.observer.lipschitz *= c;
-        t.observer.acquisition_lipschitz *= c;
         t
     }
 }
@@ -197,7 +197,7 @@ pub struct Nnoc {
     cooperation: Cooperation,
     previous_trajectory: Option<Trajectory>,
     dt_s: f64,
-    hosmo: Hosmo,
+    observer: Observer,
     nndo: Nndo,
     last_command_v: f64,
     /// The blended cooperation switch s ∈ [0, 1].
@@ -216,7 +216,7 @@ impl Nnoc {
         dt_s: f64,
     ) -> Self {
         Self {
-            hosmo: Hosmo::new(tuning.observer),
+            observer: Observer::Differentiator(Hosmo::new(tuning.observer)),
             nndo: Nndo::new(tuning.nndo),
             tuning,
             cooperation,
@@ -232,15 +232,30 @@ impl Nnoc {
         &self.tuning
     }
 
+    /// This controller on a sensor of `timing`: one read every tick keeps the differentiator of
+    /// Eq. (7); a sensor that holds its samples or is seen late gets the multi-rate observer of
+    /// `crate::sampled`, its poles [`OBSERVER_PER_LOOP_POLE`] times the law's fastest.
+    pub fn on_sensor(mut self, timing: SensorTiming) -> Self {
+        if !timing.is_every_tick() {
+            let fastest = self.tuning.law.k.iter().copied().fold(0.0, f64::max);
+            self.observer = Observer::Sampled(SampledObserver::new(
+                timing,
+                self.dt_s,
+                OBSERVER_PER_LOOP_POLE * fastest,
+            ));
+        }
+        self
+    }
+
     /// The last command it issued, V.
     pub fn last_command_v(&self) -> f64 {
         self.last_command_v
     }
 
     fn current_estimate(&self) -> [f64; 4] {
-        let mut z = self.hosmo.state();
+        let mut z = self.observer.state();
         z[3] = self
-            .hosmo
+            .observer
             .jerk(self.tuning.nominal_input_gain * self.last_command_v);
         z
     }
@@ -253,9 +268,9 @@ impl Controller for Nnoc {
         // of the ram's speed and acceleration now (the plan's, or rest when the governor starts
         // it on the ram); ẑ4 (Φ with input injection, or the jerk) changes slowly and is kept.
         // No acquisition phase: its high gains would turn the guess's error into valve chatter.
-        let z = self.hosmo.state();
+        let z = self.observer.state();
         let r = takeover.reference;
-        self.hosmo.reanchor(
+        self.observer.reanchor(
             takeover.measured_position_m,
             [r.velocity_mps, r.acceleration_mps2, z[3]],
         );
@@ -265,8 +280,8 @@ impl Controller for Nnoc {
 
     fn step(&mut self, input: &ControlInput) -> ControlOutput {
         let y = input.measured_position_m;
-        if !self.hosmo.is_anchored() {
-            self.hosmo.anchor(y, [0.0; 3]);
+        if !self.observer.is_anchored() {
+            self.observer.anchor(y, [0.0; 3]);
         }
         let z = self.current_estimate();
         let reference = input.reference.derivatives();
@@ -305,7 +320,7 @@ impl Controller for Nnoc {
             .activate([z[0], z[1], z[2], law.e[0], law.e[1], law.e[2]]);
         let observer_phi =
             if self.tuning.observer_feedforward && self.tuning.observer.input_injection {
-                self.hosmo.state()[3]
+                self.observer.disturbance()
             } else {
                 0.0
             };
@@ -326,7 +341,8 @@ impl Controller for Nnoc {
                 None => self.resume_blend = None,
             }
         }
-        self.hosmo.update(y, g1 * command_v, self.dt_s);
+        let tick = (input.t_s / self.dt_s).round().max(0.0) as u64;
+        self.observer.update(tick, y, g1 * command_v, self.dt_s);
         self.last_command_v = command_v;
         ControlOutput {
             command_v,
@@ -341,5 +357,72 @@ impl Controller for Nnoc {
 
     fn nominal_input_gain(&self) -> Option<f64> {
         Some(self.tuning.nominal_input_gain)
+    }
+}
+
+/// The sampled observer's error poles over the law's fastest pole: far enough above the loop
+/// that the law sees the states it assumes, low enough that the sensor's steps and noise
+/// stay out of ẑ2 and ẑ3 (docs/control.md, "The sensor as installed").
+pub const OBSERVER_PER_LOOP_POLE: f64 = 2.0;
+
+/// The state observer NNOC runs on: the differentiator of Eq. (7) on a sensor read every tick,
+/// the multi-rate observer on one that holds its samples.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+enum Observer {
+    Differentiator(Hosmo),
+    Sampled(SampledObserver),
+}
+
+impl Observer {
+    fn state(&self) -> [f64; 4] {
+        match self {
+            Self::Differentiator(h) => h.state(),
+            Self::Sampled(o) => o.state(),
+        }
+    }
+
+    /// Φ̂ of the differentiator with the input injected; the sampled observer has none.
+    fn disturbance(&self) -> f64 {
+        match self {
+            Self::Differentiator(h) => h.state()[3],
+            Self::Sampled(_) => 0.0,
+        }
+    }
+
+    /// The estimated jerk (g1·u + Φ̂ with the input injected).
+    fn jerk(&self, input_jerk_mps3: f64) -> f64 {
+        match self {
+            Self::Differentiator(h) => h.jerk(input_jerk_mps3),
+            Self::Sampled(o) => o.state()[3],
+        }
+    }
+
+    fn is_anchored(&self) -> bool {
+        match self {
+            Self::Differentiator(h) => h.is_anchored(),
+            Self::Sampled(o) => o.is_anchored(),
+        }
+    }
+
+    fn anchor(&mut self, position_m: f64, derivatives: [f64; 3]) {
+        match self {
+            Self::Differentiator(h) => h.anchor(position_m, derivatives),
+            Self::Sampled(o) => o.anchor(position_m, derivatives[0], derivatives[1]),
+        }
+    }
+
+    /// A restart's anchoring: the differentiator skips its acquisition phase.
+    fn reanchor(&mut self, position_m: f64, derivatives: [f64; 3]) {
+        match self {
+            Self::Differentiator(h) => h.reanchor(position_m, derivatives),
+            Self::Sampled(o) => o.anchor(position_m, derivatives[0], derivatives[1]),
+        }
+    }
+
+    fn update(&mut self, tick: u64, reading_m: f64, input_jerk_mps3: f64, dt_s: f64) {
+        match self {
+            Self::Differentiator(h) => h.update(reading_m, input_jerk_mps3, dt_s),
+            Self::Sampled(o) => o.update(tick, reading_m),
+        }
     }
 }

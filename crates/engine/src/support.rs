@@ -6,8 +6,8 @@
 use control::governor::GovernorReport;
 use control::{
     AnyController, ControlInput, ControlOutput, Controller, Degradation, Governor,
-    NeighbourEstimate, NeighbourView, Nnoc, PanGeometry, Pi, SensorWatch, Takeover, TargetStroke,
-    Trajectory,
+    NeighbourEstimate, NeighbourView, Nnoc, PanGeometry, Pi, SensorTiming, SensorWatch, Takeover,
+    TargetStroke, Trajectory,
 };
 use hydraulics::Rng;
 use scenario::ValidConfig;
@@ -22,15 +22,22 @@ pub fn build_controller(config: &ValidConfig, support: usize) -> Option<AnyContr
         .filter(|_| config.cooperation.mode == CooperationMode::Paper)
         .map(|i| config.trajectory(i));
     match config.controller.kind {
-        ControllerKind::Nnoc => Some(AnyController::Nnoc(Nnoc::new(
-            config
-                .controller
-                .nnoc
-                .for_sensor_delay(config.sensor.period_s, config.sensor.latency_s),
-            config.cooperation.paper_law(),
-            previous,
-            dt,
-        ))),
+        ControllerKind::Nnoc => Some(AnyController::Nnoc(
+            Nnoc::new(
+                config
+                    .controller
+                    .nnoc
+                    .for_sensor_delay(config.sensor.period_s, config.sensor.latency_s),
+                config.cooperation.paper_law(),
+                previous,
+                dt,
+            )
+            .on_sensor(SensorTiming::of(
+                config.sensor.period_s,
+                config.sensor.latency_s,
+                dt,
+            )),
+        )),
         ControllerKind::Pi => Some(AnyController::Pi(Pi::new(config.controller.pi, dt))),
         ControllerKind::TargetStroke => {
             Some(AnyController::TargetStroke(target_stroke(config, support)))

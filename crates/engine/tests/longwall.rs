@@ -248,3 +248,23 @@ fn on_a_uniform_face_the_governor_costs_nothing() {
         );
     }
 }
+
+/// On a sensor of 1 mm steps and σ 0.3 mm read every 100 ms and seen 50 ms late (twice the
+/// installed sensor's period, more than twice its latency), NNOC under the governor still
+/// completes its pass straight, and no healthy support is taken for a stuck sensor. (With the
+/// differentiator on the held readings its mean Ae was tens of millimetres and the governor
+/// slowed the face to a crawl; `crate::sampled` in the control crate says why.)
+#[test]
+fn on_a_slow_coarse_sensor_the_governed_face_still_passes_straight() {
+    let mut config = presets::longwall();
+    config.sensor.quantum_m = 1e-3;
+    config.sensor.noise_sigma_m = 3e-4;
+    config.sensor.period_s = 0.1;
+    config.sensor.latency_s = 0.05;
+    let o = run(config, 8);
+    let mean = o.tracking.iter().map(|t| t.ae_mm).sum::<f64>() / o.tracking.len() as f64;
+    assert!(o.face.pass_time_s.is_some(), "{:?}", o.face);
+    assert!(o.face.straightness_final_mm < 10.0, "{:?}", o.face);
+    assert!(mean < 3.0, "mean Ae {mean} mm: {:?}", o.tracking);
+    assert!(o.degraded.is_empty(), "{:?}", o.degraded);
+}
