@@ -159,9 +159,9 @@ impl NnocTuning {
 
 /// The loop's fastest pole times the sensor's delay may not exceed this: a pole at ω under a
 /// delay τ loses ωτ rad of phase. Half a radian (29°), measured with the multi-rate observer
-/// (`crate::sampled`), which predicts through the latency, on the healthy 40-support `longwall`
-/// face without cooperation and with sensors of 1–2 mm read every 100 ms: 0.25 left a lag of
-/// 5.3 mm (Ae) that the governor took for a ram that cannot follow, 1.0 brought the valve to its
+/// (`sampled`), which predicts through the latency, on the healthy 40-support `longwall`
+/// face without cooperation and with sensors of 1–2 mm read every 100 ms (κ kept): 0.25 left a
+/// lag of 5.3 mm (Ae) that the governor took for a ram that cannot follow, 1.0 brought the valve to its
 /// limit and left 2.4 mm of final straightness, 0.5 gave Ae 1.5–1.8 mm and 0.3–0.4 mm final
 /// (docs/control.md, "The sensor as installed"). A sensor read every tick has τ = 0 and never
 /// lowers a tuning.
@@ -171,11 +171,14 @@ impl NnocTuning {
     /// This tuning slowed, if need be, for a sensor that reads every `period_s` with
     /// `latency_s` (its mean delay τ = latency + period/2: a held sample is half a period old
     /// on average). With the largest k above [`POLE_DELAY_PRODUCT`]/τ, the law is slowed by
-    /// c = (POLE_DELAY_PRODUCT/τ)/max k < 1: its gains k by c and its boundary layer (m/s²) by
-    /// c². The NNDO keeps its rates: on the face ram Φ̂ carries the command's low frequencies
-    /// (Φ ≈ −g1·u while the ram runs at a steady speed), and slowed by c or c² it left the rams
-    /// standing. The observer is chosen by [`Nnoc::on_sensor`]. Otherwise the tuning is
-    /// returned unchanged, bit for bit.
+    /// c = (POLE_DELAY_PRODUCT/τ)/max k < 1: its gains k by c, its boundary layer (m/s²) by
+    /// c², and the NNDO's learning rate κ by 1/c. On the face ram Φ̂ carries the command's low
+    /// frequencies (Φ ≈ −g1·u while the ram runs at a steady speed): the NNDO is the loop's
+    /// integrator, driven by e3, and slowed gains leave it a smaller e3 for the same tracking
+    /// error. κ kept, a ram on a sensor read every 200 ms lagged its reference by 6 mm and the
+    /// governor took it for one that cannot follow; κ/c brought the lag under 2 mm; κ/c²
+    /// saturated the valve, and κ·c or κ·c² left the rams standing. The observer is chosen by
+    /// [`Nnoc::on_sensor`]. Otherwise the tuning is returned unchanged, bit for bit.
     pub fn for_sensor_delay(self, period_s: f64, latency_s: f64) -> Self {
         let delay_s = latency_s + 0.5 * period_s;
         let fastest = self.law.k.iter().copied().fold(0.0, f64::max);
@@ -186,6 +189,7 @@ impl NnocTuning {
         let mut t = self;
         t.law.k = t.law.k.map(|k| k * c);
         t.law.boundary_layer *= c * c;
+        t.nndo.learning_rate /= c;
         t
     }
 }
@@ -234,7 +238,7 @@ impl Nnoc {
 
     /// This controller on a sensor of `timing`: one read every tick keeps the differentiator of
     /// Eq. (7); a sensor that holds its samples or is seen late gets the multi-rate observer of
-    /// `crate::sampled`, its poles [`OBSERVER_PER_LOOP_POLE`] times the law's fastest.
+    /// the `sampled` module, its poles [`OBSERVER_PER_LOOP_POLE`] times the law's fastest.
     pub fn on_sensor(mut self, timing: SensorTiming) -> Self {
         if !timing.is_every_tick() {
             let fastest = self.tuning.law.k.iter().copied().fold(0.0, f64::max);

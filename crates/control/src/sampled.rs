@@ -331,8 +331,8 @@ mod tests {
             .map(|_| ((0.2005 + 0.0006 * noise()) / 1e-3).round() * 1e-3)
             .collect();
         let mut o = SampledObserver::new(timing, 1e-3, 11.0);
-        let mut differentiator = crate::Hosmo::new(crate::HosmoTuning {
-            form: crate::HosmoForm::LivneLevant,
+        let mut differentiator = crate::hosmo::Hosmo::new(crate::hosmo::HosmoTuning {
+            form: crate::hosmo::HosmoForm::LivneLevant,
             lambda: [3.0, 4.16, 3.06, 1.1],
             lipschitz: 500.0,
             input_injection: false,

@@ -253,7 +253,7 @@ fn on_a_uniform_face_the_governor_costs_nothing() {
 /// installed sensor's period, more than twice its latency), NNOC under the governor still
 /// completes its pass straight, and no healthy support is taken for a stuck sensor. (With the
 /// differentiator on the held readings its mean Ae was tens of millimetres and the governor
-/// slowed the face to a crawl; `crate::sampled` in the control crate says why.)
+/// slowed the face to a crawl; `control::sampled` says why.)
 #[test]
 fn on_a_slow_coarse_sensor_the_governed_face_still_passes_straight() {
     let mut config = presets::longwall();
