@@ -95,11 +95,53 @@ write stalled-ram <<'EOF'
 # push of 340 kN. The ram stalls at once and stays stalled: no fault clears. How the face ends
 # is the cooperative mode's to say: without cooperation the chain drags the stalled pan (the
 # connectors carry the difference), with the governor the neighbours hold for it. The run goes
-# to its end either way; `face.stalls` in summary.json names the supports that never reached
-# their target.
+# to its end either way; after 3 s at full opening without 5 mm of progress the support
+# declares itself stalled (`controller.stall_watch`): the terminal names it once, and
+# `faults.stalled` in summary.json lists it; `face.stalls` names the supports that never reached
+# their target. Set `controller.stall_watch.on_stall = "stop"` to stop the face at the stall
+# instead (exit status 3, the support, the tick and the chain's load in the error).
 ---
 # the stalled ram
 [[overrides]]
 supports = [20, 20]
 extra_resistance_n = 300000.0
+EOF
+
+write stalled-pair <<'EOF'
+# The `longwall` preset (deploy/longwall.toml documents its numbers) on a 40-support face,
+# with two neighbouring rams that cannot move. Run:
+# `longwall sim deploy/scenarios/stalled-pair.toml` (the preset's cooperation, `governor`);
+# add `--cooperation none` to see the face without it.
+#
+# Supports 17 and 18 push into a roof fall across two pans: 589 kN more resistance each over
+# their whole travel, more than the ram's 340 kN push plus what one neighbour's connector can
+# pass on, so neither moves on its own and each holds the other back. Both stall at once and
+# for good; each declares it (`faults.stalled` in summary.json, named once on the terminal).
+# As with `stalled-ram.toml`, the cooperative mode says how the face ends, and
+# `controller.stall_watch.on_stall = "stop"` stops it at the first stall instead.
+---
+# the stalled pair
+[[overrides]]
+supports = [17, 18]
+extra_resistance_n = 588876.0
+EOF
+
+write weak-stalled-ram <<'EOF'
+# The `longwall` preset (deploy/longwall.toml documents its numbers) on a 40-support face,
+# with a weak ram that cannot overcome its load. Run:
+# `longwall sim deploy/scenarios/weak-stalled-ram.toml` (the preset's cooperation,
+# `governor`); add `--cooperation none` to see the face without it.
+#
+# Support 20's ram has half its supply pressure (a leaking supply hose or valve: 160 kN of
+# annulus push, as in `weak-ram.toml`) and pushes against 100 kN more resistance than its
+# neighbours (a floor heave under its pan): 225 kN of break-away against its 160 kN, so it
+# stalls at once and for good, and declares it (`faults.stalled`). Neither fault alone stalls
+# it: the weak ram alone is slow (`weak-ram.toml`), and the full push of 340 kN breaks the
+# 225 kN away.
+---
+# the weak ram under a load it cannot move
+[[overrides]]
+supports = [20, 20]
+supply_pressure_scale = 0.5
+extra_resistance_n = 100000.0
 EOF

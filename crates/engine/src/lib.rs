@@ -23,7 +23,7 @@ pub use local::LocalSupports;
 pub use support::build_controller;
 pub use supports::{Supports, TickInput, TickOutputs};
 
-use control::ControlOutput;
+use control::{ControlOutput, OnStall, StallEvent};
 use hydraulics::{Face, Rng, SampledSensor};
 use scenario::config::FaultSpec;
 use scenario::{InputTable, Metrics, TraceRow, ValidConfig};
@@ -109,8 +109,14 @@ impl Engine {
         self.tick
     }
 
+    /// All ticks run, or the run stopped at a stall (`on_stall = "stop"`).
     pub fn is_done(&self) -> bool {
-        self.tick >= self.config.ticks()
+        self.tick >= self.config.ticks() || self.faults.stopped_at.is_some()
+    }
+
+    /// The stall the run stopped at, if it did.
+    pub fn stopped_at(&self) -> Option<scenario::summary::Stalled> {
+        self.faults.stopped_at
     }
 
     pub fn metrics(&self) -> &Metrics {
@@ -177,6 +183,20 @@ impl Engine {
         }
         for (j, report) in self.out.reports.iter().enumerate() {
             note_into(&mut self.faults, tick, j, *report);
+            if report.stall == Some(StallEvent::Stalled) {
+                let stall = scenario::summary::Stalled {
+                    support: j,
+                    tick,
+                    t_s,
+                    chain_force_n: self.recorder.last_coupling_force_n(j),
+                };
+                self.faults.stalled.push(stall);
+                if self.config.controller.stall_params().on_stall == OnStall::Stop
+                    && self.faults.stopped_at.is_none()
+                {
+                    self.faults.stopped_at = Some(stall);
+                }
+            }
         }
         self.integrate(t_s)?;
         Ok(())
@@ -263,6 +283,11 @@ fn note_into(faults: &mut scenario::summary::Faults, tick: u64, support: usize, 
     if r.recovered {
         faults
             .recovered
+            .push(scenario::summary::Recovered { support, tick });
+    }
+    if r.stall == Some(StallEvent::Freed) {
+        faults
+            .freed
             .push(scenario::summary::Recovered { support, tick });
     }
 }

@@ -55,6 +55,11 @@ impl Recorder {
         &self.metrics
     }
 
+    /// The force the pan chain put on support `j` in the last recorded tick, N.
+    pub(crate) fn last_coupling_force_n(&self, j: usize) -> f64 {
+        self.rows.get(j).map_or(0.0, |r| r.fc_n)
+    }
+
     /// Keep what tick `tick`'s rows need, before the face integrates it.
     pub(crate) fn hold(
         &mut self,

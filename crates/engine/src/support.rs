@@ -6,8 +6,8 @@
 use control::governor::GovernorReport;
 use control::{
     AnyController, ControlInput, ControlOutput, Controller, Degradation, Governor,
-    NeighbourEstimate, NeighbourView, Nnoc, PanGeometry, Pi, SensorTiming, SensorWatch, Takeover,
-    TargetStroke, Trajectory,
+    NeighbourEstimate, NeighbourView, Nnoc, PanGeometry, Pi, SensorTiming, SensorWatch, StallEvent,
+    StallWatch, Takeover, TargetStroke, Trajectory,
 };
 use hydraulics::Rng;
 use scenario::ValidConfig;
@@ -99,6 +99,8 @@ pub struct StepReport {
     pub recovered: bool,
     /// What the governor tells the neighbours.
     pub governor: GovernorReport,
+    /// Set on the tick the support declared its ram stalled, or a stalled ram moved again.
+    pub stall: Option<StallEvent>,
 }
 
 /// A support taking over a running face (a restart): what it learns from the plant.
@@ -128,6 +130,7 @@ pub struct SupportLogic {
     link_loss: f64,
     link_rng: Rng,
     resume_blend_ticks: u32,
+    stall: StallWatch,
     last_output: ControlOutput,
 }
 
@@ -157,6 +160,7 @@ impl SupportLogic {
             link_loss: config.link_loss(support),
             link_rng: config.link_rng(support),
             resume_blend_ticks: config.runtime.resume_blend_ticks,
+            stall: StallWatch::new(config.controller.stall_params(), config.timing.dt_control_s),
             last_output: ControlOutput::default(),
         }
     }
@@ -242,7 +246,7 @@ impl SupportLogic {
             })
         });
         let shaped = self.governor.step(t_s, own, views, self.neighbours_exist);
-        let out = match now {
+        let mut out = match now {
             Some(_) => ControlOutput::degraded(self.last_output.estimate),
             None => self.controller.step(&ControlInput {
                 t_s,
@@ -252,6 +256,18 @@ impl SupportLogic {
                 neighbour: neighbours[0],
                 next: neighbours[1],
             }),
+        };
+        // A metering controller's stall is watched here; today's practice watches its own.
+        self.stall.check(
+            now.is_none() && out.active,
+            out.saturated,
+            measured_position_m,
+        );
+        out.stalled |= self.stall.is_stalled();
+        let stall = match (self.last_output.stalled, out.stalled) {
+            (false, true) => Some(StallEvent::Stalled),
+            (true, false) => Some(StallEvent::Freed),
+            _ => None,
         };
         self.last_output = out;
         let newly_degraded = if before.is_none() { now } else { None };
@@ -266,6 +282,7 @@ impl SupportLogic {
                     holding: shaped.holding,
                     plan_time_s: Some(shaped.plan_time_s),
                 },
+                stall,
             },
         )
     }

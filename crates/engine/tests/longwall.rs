@@ -268,3 +268,47 @@ fn on_a_slow_coarse_sensor_the_governed_face_still_passes_straight() {
     assert!(mean < 3.0, "mean Ae {mean} mm: {:?}", o.tracking);
     assert!(o.degraded.is_empty(), "{:?}", o.degraded);
 }
+
+/// Three supports, the middle one under 600 kN more than its 340 kN push can move: the stall
+/// watch declares it once (3 s at full opening without 5 mm of travel), no healthy support is
+/// taken for stalled, and with `on_stall = "stop"` the run ends on that tick, naming it.
+#[test]
+fn a_ram_that_cannot_move_is_declared_stalled_once_and_can_stop_the_face() {
+    let stalled_face = |on_stall| {
+        let mut c = presets::longwall();
+        c.face.supports = 3;
+        c.timing.duration_s = 80.0;
+        c.overrides.push(scenario::config::Override {
+            supports: [1, 1],
+            extra_resistance_n: Some(6e5),
+            ..scenario::config::Override::default()
+        });
+        c.controller.stall_watch = Some(control::StallParams {
+            on_stall,
+            ..control::StallParams::default()
+        });
+        let mut engine = Engine::new(c.validate().expect("valid"), None).expect("engine");
+        while !engine.is_done() {
+            engine.step().expect("step");
+        }
+        engine
+    };
+    let on = stalled_face(control::OnStall::GoOn);
+    let stalls = &on.faults().stalled;
+    assert_eq!(stalls.len(), 1, "{stalls:?}");
+    assert_eq!(stalls[0].support, 1);
+    // Its push starts at 15.5 s; the command needs time to reach its limit, then 3 s.
+    assert!(stalls[0].t_s > 18.5 && stalls[0].t_s < 60.0, "{stalls:?}");
+    assert_eq!(on.tick(), on.config().ticks(), "the face went on");
+    assert!(on.stopped_at().is_none());
+
+    let stop = stalled_face(control::OnStall::Stop);
+    let at = stop.stopped_at().expect("stopped at the stall");
+    assert_eq!((at.support, at.tick), (1, stalls[0].tick));
+    assert_eq!(
+        stop.tick(),
+        at.tick + 1,
+        "the tick of the stall is the last one run"
+    );
+    assert!(stop.is_done());
+}

@@ -79,6 +79,25 @@ pub struct Faults {
     /// Supports whose lost sensor came back, and who took over again.
     #[serde(default)]
     pub recovered: Vec<Recovered>,
+    /// Supports that stalled: no progress at full opening (`controller.stall_watch`).
+    #[serde(default)]
+    pub stalled: Vec<Stalled>,
+    /// Stalled supports whose ram moved again (dragged free, or its load gone).
+    #[serde(default)]
+    pub freed: Vec<Recovered>,
+    /// The run stopped at a stall (`controller.stall_watch.on_stall = "stop"`): that stall.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stopped_at: Option<Stalled>,
+}
+
+/// A support that declared its ram stalled at `tick`, with the force the pan chain put on it
+/// then (the tick before's, N; positive pulls it forward).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Stalled {
+    pub support: usize,
+    pub tick: u64,
+    pub t_s: f64,
+    pub chain_force_n: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]

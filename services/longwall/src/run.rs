@@ -63,6 +63,10 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
         }
         println!("run directory: {}", outcome.dir.display());
     }
+    if let Some(message) = crate::table::stopped_at_stall(&s.faults) {
+        eprintln!("{message}; {} is marked incomplete", outcome.dir.display());
+        return Ok(ExitCode::from(crate::sim::STOPPED_AT_STALL));
+    }
     if !outcome.plant_status.success() {
         if !s.complete {
             eprintln!(

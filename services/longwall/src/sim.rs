@@ -11,6 +11,9 @@ use scenario::summary::{Faults, Runtime};
 use crate::args::SimArgs;
 use crate::progress::Bar;
 
+/// The exit status of a run that stopped at a stall (`on_stall = "stop"`).
+pub const STOPPED_AT_STALL: u8 = 3;
+
 pub fn run(args: &SimArgs) -> Result<ExitCode> {
     let config = crate::args::resolve_config(&args.scenario)?;
     if args.scenario.print_config {
@@ -55,6 +58,10 @@ pub fn run(args: &SimArgs) -> Result<ExitCode> {
     if !args.output.quiet {
         print!("{}", crate::table::result_table(&summary));
         println!("run directory: {}", dir.display());
+    }
+    if let Some(message) = crate::table::stopped_at_stall(&summary.faults) {
+        eprintln!("{message}; {} is marked incomplete", dir.display());
+        return Ok(ExitCode::from(STOPPED_AT_STALL));
     }
     if !outcome.complete {
         eprintln!(

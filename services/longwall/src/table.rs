@@ -123,6 +123,9 @@ pub fn result_table(s: &Summary) -> String {
     if let Some(line) = faults_line(&s.faults) {
         let _ = writeln!(out, "{line}");
     }
+    if let Some(line) = stalls_line(&s.faults) {
+        let _ = writeln!(out, "{line}");
+    }
     let worst_sat = s.saturation_pct.iter().copied().fold(0.0, f64::max);
     let _ = writeln!(
         out,
@@ -195,6 +198,42 @@ fn force_line(f: &scenario::metrics::FaceMetrics) -> String {
         newtons(f.max_connector_force_n),
         newtons(f.connector_force_p99_n)
     )
+}
+
+/// The error of a run that stopped at a stall: the support, the tick and the load.
+pub fn stopped_at_stall(f: &scenario::summary::Faults) -> Option<String> {
+    f.stopped_at.map(|st| {
+        format!(
+            "the face stopped: support {} stalled at tick {} ({:.1} s) with {} from the pan chain (controller.stall_watch.on_stall = \"stop\")",
+            st.support,
+            st.tick,
+            st.t_s,
+            newtons(st.chain_force_n.abs())
+        )
+    })
+}
+
+/// The stalled supports in one line, each named once; None without a stall.
+fn stalls_line(f: &scenario::summary::Faults) -> Option<String> {
+    if f.stalled.is_empty() {
+        return None;
+    }
+    let which: Vec<String> = f
+        .stalled
+        .iter()
+        .map(|s| format!("{} at {:.1} s", s.support, s.t_s))
+        .collect();
+    let freed = if f.freed.is_empty() {
+        String::new()
+    } else {
+        let ids: Vec<String> = f.freed.iter().map(|r| r.support.to_string()).collect();
+        format!("; freed again: {}", ids.join(", "))
+    };
+    Some(format!(
+        "stalls: {} ({}){freed}",
+        count(f.stalled.len(), "stalled support"),
+        which.join(", ")
+    ))
 }
 
 /// What went wrong during the run, in one line; None for a run without faults.
@@ -321,5 +360,39 @@ mod tests {
         ] {
             assert!(line.contains(needle), "`{needle}` not in: {line}");
         }
+    }
+
+    #[test]
+    fn stalls_are_named_once_each_and_a_stop_names_support_tick_and_load() {
+        let mut f = scenario::summary::Faults::default();
+        assert_eq!(stalls_line(&f), None, "no stall, no line");
+        let stall = scenario::summary::Stalled {
+            support: 17,
+            tick: 206_804,
+            t_s: 206.804,
+            chain_force_n: -1.25e5,
+        };
+        f.stalled.push(stall);
+        f.stalled.push(scenario::summary::Stalled {
+            support: 3,
+            t_s: 40.0,
+            ..stall
+        });
+        f.freed.push(scenario::summary::Recovered {
+            support: 3,
+            tick: 50_000,
+        });
+        assert_eq!(
+            stalls_line(&f).as_deref(),
+            Some("stalls: 2 stalled supports (17 at 206.8 s, 3 at 40.0 s); freed again: 3")
+        );
+        assert_eq!(stopped_at_stall(&f), None);
+        f.stopped_at = Some(stall);
+        let message = stopped_at_stall(&f).expect("a message");
+        assert!(
+            message.contains("support 17") && message.contains("tick 206804"),
+            "{message}"
+        );
+        assert!(message.contains(&newtons(1.25e5)), "{message}");
     }
 }

@@ -52,6 +52,7 @@ pub fn run<S: Supports<Error = anyhow::Error>>(
     let started = Instant::now();
     // Wall-clock pace: when tick 0 would have started had it been on the clock.
     let mut clock_zero: Option<Instant> = None;
+    let mut stalls_named = 0;
     while !engine.is_done() && !stop.load(Ordering::Relaxed) {
         let k = engine.tick();
         if let Pace::WallClock { period } = pace
@@ -81,6 +82,17 @@ pub fn run<S: Supports<Error = anyhow::Error>>(
             Ok(())
         })?;
         tick_us.push(tick_started.elapsed().as_secs_f64() * 1e6);
+        for s in &engine.faults().stalled[stalls_named..] {
+            tracing::warn!(
+                support = s.support,
+                tick = s.tick,
+                t_s = s.t_s,
+                chain_force_kn = s.chain_force_n / 1e3,
+                "support {} stalled: no progress at full opening",
+                s.support
+            );
+        }
+        stalls_named = engine.faults().stalled.len();
     }
     if let Some((last, rows)) = engine.finish()
         && last.is_multiple_of(every)
@@ -88,14 +100,25 @@ pub fn run<S: Supports<Error = anyhow::Error>>(
         trace.write_rows(rows)?;
     }
     progress.finish();
-    if !engine.is_done() {
+    if let Some(s) = engine.stopped_at() {
+        tracing::error!(
+            support = s.support,
+            tick = s.tick,
+            chain_force_kn = s.chain_force_n / 1e3,
+            "the face stopped: support {} stalled at tick {} ({:.1} s) with {:.0} kN from the pan chain (controller.stall_watch.on_stall = \"stop\")",
+            s.support,
+            s.tick,
+            s.t_s,
+            s.chain_force_n / 1e3
+        );
+    } else if !engine.is_done() {
         tracing::warn!(
             tick = engine.tick(),
             "interrupted; writing what was computed"
         );
     }
     Ok(LoopOutcome {
-        complete: engine.is_done(),
+        complete: engine.is_done() && engine.stopped_at().is_none(),
         wall_s: started.elapsed().as_secs_f64(),
         tick_us,
         overruns,

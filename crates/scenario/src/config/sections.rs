@@ -221,9 +221,18 @@ pub struct ControllerConfig {
     /// `longwall-installed` preset writes its own).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub target_stroke: Option<control::TargetStrokeParams>,
+    /// When a support at full opening without progress declares itself stalled, and what the
+    /// face does then (absent: `StallParams::default()`: 3 s without 5 mm, the face goes on).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stall_watch: Option<control::StallParams>,
 }
 
 impl ControllerConfig {
+    /// The stall watch's settings in force.
+    pub fn stall_params(&self) -> control::StallParams {
+        self.stall_watch.unwrap_or_default()
+    }
+
     /// The target-stroke practice's settings in force.
     pub fn target_stroke_params(&self) -> control::TargetStrokeParams {
         self.target_stroke.unwrap_or_default()

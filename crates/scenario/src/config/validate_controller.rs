@@ -42,6 +42,12 @@ pub(super) fn check_controller(c: &Config) -> Result<(), ConfigError> {
             "is the target-stroke practice's table; set controller.kind = \"target-stroke\" or leave it out",
         ));
     }
+    let stall = c.controller.stall_params();
+    positive("controller.stall_watch.window_s", stall.window_s)?;
+    positive(
+        "controller.stall_watch.min_progress_m",
+        stall.min_progress_m,
+    )?;
     c.cooperation.check(c.conveyor.is_some())?;
     Ok(())
 }

@@ -74,6 +74,7 @@ pub(crate) fn base(preset: &str, supports: usize, schedule: Schedule) -> Config 
             pi: PiTuning::default(),
             sensor_watch: control::SensorWatchParams::default(),
             target_stroke: None,
+            stall_watch: None,
         },
         cooperation: paper_cooperation(),
         record: Record {

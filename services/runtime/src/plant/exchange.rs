@@ -57,6 +57,8 @@ struct SupportSide {
     /// It has sent a valid command since the run began (its first is not a return).
     answered: bool,
     degraded: bool,
+    /// Its last valid command said its ram was stalled.
+    stalled: bool,
     /// Real time: the newest valid command held.
     held: Option<wire::DecodedCommand>,
     /// The estimate of its newest valid command: entry j of the next slice hands it to the
@@ -245,6 +247,12 @@ impl WireSupports {
                 let newly_degraded = c.degradation.filter(|_| !side.degraded);
                 let recovered = side.degraded && c.degradation.is_none();
                 side.degraded = c.degradation.is_some();
+                let stall = match (side.stalled, c.output.stalled) {
+                    (false, true) => Some(control::StallEvent::Stalled),
+                    (true, false) => Some(control::StallEvent::Freed),
+                    _ => None,
+                };
+                side.stalled = c.output.stalled;
                 side.live = true;
                 side.last_valid_v = c.output.command_v;
                 (
@@ -253,6 +261,7 @@ impl WireSupports {
                         neighbour_stale: c.neighbour_stale,
                         newly_degraded,
                         recovered,
+                        stall,
                         ..StepReport::default()
                     },
                 )
