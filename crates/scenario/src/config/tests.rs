@@ -347,34 +347,6 @@ fn the_face_as_installed_refuses_bad_input_naming_the_field() {
         .validate()
         .expect("the installed preset is valid");
 
-    let mut c = presets::longwall();
-    c.controller.stall_watch = Some(control::StallParams {
-        window_s: 0.0,
-        ..control::StallParams::default()
-    });
-    assert_eq!(refused(c).0, "controller.stall_watch.window_s");
-    let mut c = presets::longwall();
-    c.controller.stall_watch = Some(control::StallParams {
-        min_progress_m: f64::NAN,
-        ..control::StallParams::default()
-    });
-    assert_eq!(refused(c).0, "controller.stall_watch.min_progress_m");
-    let stop = "[controller.stall_watch]\non_stall = \"stop\"\n";
-    let text = format!("{}\n{stop}", presets::longwall().to_toml());
-    let parsed = Config::from_toml(&text).expect("on_stall parses");
-    assert_eq!(
-        parsed.controller.stall_params().on_stall,
-        control::OnStall::Stop
-    );
-    let bad = format!(
-        "{}\n[controller.stall_watch]\non_stall = \"wait\"\n",
-        presets::longwall().to_toml()
-    );
-    assert!(
-        Config::from_toml(&bad).is_err(),
-        "an unknown on_stall is refused"
-    );
-
     let mut c = installed();
     if let Some(v) = &mut c.valve {
         v.opening_delay_s = -0.01;

@@ -210,3 +210,47 @@ fn validate_nnoc(t: &NnocTuning) -> Result<(), ConfigError> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::presets;
+
+    fn refused(c: Config) -> String {
+        match c.validate() {
+            Err(ConfigError::Invalid { field, .. }) => field,
+            other => panic!("expected a refusal, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn the_stall_watch_is_checked_and_its_mode_parsed() {
+        let mut c = presets::longwall();
+        c.controller.stall_watch = Some(control::StallParams {
+            window_s: 0.0,
+            ..control::StallParams::default()
+        });
+        assert_eq!(refused(c), "controller.stall_watch.window_s");
+        let mut c = presets::longwall();
+        c.controller.stall_watch = Some(control::StallParams {
+            min_progress_m: f64::NAN,
+            ..control::StallParams::default()
+        });
+        assert_eq!(refused(c), "controller.stall_watch.min_progress_m");
+        let stop = "[controller.stall_watch]\non_stall = \"stop\"\n";
+        let text = format!("{}\n{stop}", presets::longwall().to_toml());
+        let parsed = Config::from_toml(&text).expect("on_stall parses");
+        assert_eq!(
+            parsed.controller.stall_params().on_stall,
+            control::OnStall::Stop
+        );
+        let bad = format!(
+            "{}\n[controller.stall_watch]\non_stall = \"wait\"\n",
+            presets::longwall().to_toml()
+        );
+        assert!(
+            Config::from_toml(&bad).is_err(),
+            "an unknown on_stall is refused"
+        );
+    }
+}
