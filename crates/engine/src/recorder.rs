@@ -35,6 +35,9 @@ impl Recorder {
             dt_s: config.timing.dt_control_s,
             joint_limit_deg: config.conveyor.map(|c| c.joint_limit_deg),
             rated_connector_load_n: config.conveyor.and_then(|c| c.rated_connector_load_n),
+            drag_share_load_n: config
+                .conveyor
+                .and_then(|c| Some(c.rated_connector_load_n? * c.drag_share_of_rating?)),
         };
         Self {
             nominal_input_gain: config.controller.nnoc.nominal_input_gain,

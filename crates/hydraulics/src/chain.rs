@@ -41,6 +41,12 @@ pub struct ChainParams {
     /// (`face.time_above_rated_s`). It does not act on the chain. None: no rating, no count.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rated_connector_load_n: Option<f64>,
+    /// The share of the rated load a cooperating face may put on a connector, in (0, 1]: to
+    /// drag a stalled pan, its neighbours may load the connectors up to it and no further. The
+    /// metrics count the time any node's |f_c| is above it (`face.time_above_drag_share_s`).
+    /// None: no share, no count.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drag_share_of_rating: Option<f64>,
 }
 
 /// One joint's geometry and rates at an instant.
@@ -221,6 +227,7 @@ mod tests {
             stop_stiffness_n_m_per_rad: 5e8,
             stop_damping_n_m_s_per_rad: 4e5,
             rated_connector_load_n: None,
+            drag_share_of_rating: None,
         }
     }
 

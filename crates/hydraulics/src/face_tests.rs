@@ -193,6 +193,7 @@ fn every_part(n: usize) -> PlantParts {
             stop_stiffness_n_m_per_rad: 5e8,
             stop_damping_n_m_s_per_rad: 4e5,
             rated_connector_load_n: None,
+            drag_share_of_rating: None,
         }),
         supply: Some(Supply {
             params: SupplyParams {

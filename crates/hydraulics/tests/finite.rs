@@ -123,6 +123,7 @@ proptest! {
                 stop_stiffness_n_m_per_rad: stiffness,
                 stop_damping_n_m_s_per_rad: 4e5,
                 rated_connector_load_n: None,
+                drag_share_of_rating: None,
             }),
             supply: supply.then_some(Supply {
                 params: SupplyParams { pump_flow_m3_s: 1e-3, line_drop_pa: 3e6, main_volume_m3: 0.05, bulk_modulus_pa: 1.5e9 },

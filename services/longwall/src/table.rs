@@ -170,10 +170,13 @@ fn newtons(x: f64) -> String {
 /// The connectors' load (largest and p99 of f_c, time above the rating) and what the pass left
 /// undone (the stalled supports, the range of the final errors against the plans' ends).
 fn force_line(f: &scenario::metrics::FaceMetrics) -> String {
-    let rated = f.time_above_rated_s.map_or_else(
+    let mut rated = f.time_above_rated_s.map_or_else(
         || "no rating".to_owned(),
         |t| format!("{t:.1} s above rating"),
     );
+    if let Some(t) = f.time_above_drag_share_s {
+        rated.push_str(&format!(", {t:.1} s above the drag share"));
+    }
     let stalled = match f.stalls.as_slice() {
         [] => "none".to_owned(),
         ids => {
@@ -213,26 +216,38 @@ pub fn stopped_at_stall(f: &scenario::summary::Faults) -> Option<String> {
     })
 }
 
-/// The stalled supports in one line, each named once; None without a stall.
+/// The stalled supports in one line, each named once (at its first stall, with how often it
+/// stalled when more than once); None without a stall.
 fn stalls_line(f: &scenario::summary::Faults) -> Option<String> {
-    if f.stalled.is_empty() {
+    let mut first: Vec<(usize, f64, usize)> = Vec::new();
+    for s in &f.stalled {
+        match first.iter_mut().find(|(j, _, _)| *j == s.support) {
+            Some((_, _, times)) => *times += 1,
+            None => first.push((s.support, s.t_s, 1)),
+        }
+    }
+    if first.is_empty() {
         return None;
     }
-    let which: Vec<String> = f
-        .stalled
+    let which: Vec<String> = first
         .iter()
-        .map(|s| format!("{} at {:.1} s", s.support, s.t_s))
+        .map(|&(j, t, times)| match times {
+            1 => format!("{j} at {t:.1} s"),
+            n => format!("{j} at {t:.1} s, {n} times"),
+        })
         .collect();
     let freed = if f.freed.is_empty() {
         String::new()
     } else {
-        let ids: Vec<String> = f.freed.iter().map(|r| r.support.to_string()).collect();
-        format!("; freed again: {}", ids.join(", "))
+        format!(
+            "; {} when dragged or let go",
+            count(f.freed.len(), "release")
+        )
     };
     Some(format!(
         "stalls: {} ({}){freed}",
-        count(f.stalled.len(), "stalled support"),
-        which.join(", ")
+        count(first.len(), "stalled support"),
+        which.join("; ")
     ))
 }
 
@@ -384,7 +399,20 @@ mod tests {
         });
         assert_eq!(
             stalls_line(&f).as_deref(),
-            Some("stalls: 2 stalled supports (17 at 206.8 s, 3 at 40.0 s); freed again: 3")
+            Some(
+                "stalls: 2 stalled supports (17 at 206.8 s; 3 at 40.0 s); 1 release when dragged or let go"
+            )
+        );
+        // A second stall of the same support (dragged free, stuck again): named once, counted.
+        f.stalled.push(scenario::summary::Stalled {
+            t_s: 300.0,
+            ..stall
+        });
+        assert_eq!(
+            stalls_line(&f).as_deref(),
+            Some(
+                "stalls: 2 stalled supports (17 at 206.8 s, 2 times; 3 at 40.0 s); 1 release when dragged or let go"
+            )
         );
         assert_eq!(stopped_at_stall(&f), None);
         f.stopped_at = Some(stall);

@@ -52,7 +52,7 @@ pub fn run<S: Supports<Error = anyhow::Error>>(
     let started = Instant::now();
     // Wall-clock pace: when tick 0 would have started had it been on the clock.
     let mut clock_zero: Option<Instant> = None;
-    let mut stalls_named = 0;
+    let (mut stalls_seen, mut named) = (0, Vec::new());
     while !engine.is_done() && !stop.load(Ordering::Relaxed) {
         let k = engine.tick();
         if let Pace::WallClock { period } = pace
@@ -82,7 +82,13 @@ pub fn run<S: Supports<Error = anyhow::Error>>(
             Ok(())
         })?;
         tick_us.push(tick_started.elapsed().as_secs_f64() * 1e6);
-        for s in &engine.faults().stalled[stalls_named..] {
+        for s in &engine.faults().stalled[stalls_seen..] {
+            // Each support once: a ram the chain drags free and that sticks again is the
+            // same alarm.
+            if named.contains(&s.support) {
+                continue;
+            }
+            named.push(s.support);
             tracing::warn!(
                 support = s.support,
                 tick = s.tick,
@@ -92,7 +98,7 @@ pub fn run<S: Supports<Error = anyhow::Error>>(
                 s.support
             );
         }
-        stalls_named = engine.faults().stalled.len();
+        stalls_seen = engine.faults().stalled.len();
     }
     if let Some((last, rows)) = engine.finish()
         && last.is_multiple_of(every)

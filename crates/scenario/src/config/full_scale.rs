@@ -221,6 +221,20 @@ fn check_conveyor(c: &Config, h: f64, lightest_kg: f64) -> Result<(), ConfigErro
     if let Some(rated) = k.rated_connector_load_n {
         non_negative("conveyor.rated_connector_load_n", rated)?;
     }
+    if let Some(share) = k.drag_share_of_rating {
+        if !(share > 0.0 && share <= 1.0) {
+            return Err(invalid(
+                "conveyor.drag_share_of_rating",
+                format!("must be a share of the rating in (0, 1], got {share}"),
+            ));
+        }
+        if k.rated_connector_load_n.is_none() {
+            return Err(invalid(
+                "conveyor.drag_share_of_rating",
+                "is a share of conveyor.rated_connector_load_n, which is not set",
+            ));
+        }
+    }
     let omega = k.stiffest_mode_rad_s(lightest_kg);
     if omega * h > MAX_OMEGA_H {
         return Err(too_fast("conveyor.stop_stiffness_n_m_per_rad", omega, h));
@@ -241,4 +255,38 @@ fn check_conveyor(c: &Config, h: f64, lightest_kg: f64) -> Result<(), ConfigErro
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::config::ConfigError;
+    use crate::presets;
+
+    /// The drag share is a share of a rating: in (0, 1], and only with a rating to share.
+    #[test]
+    fn the_drag_share_is_a_share_of_a_rating() {
+        let with_share = |share: f64, rated: Option<f64>| {
+            let mut c = presets::longwall();
+            if let Some(k) = &mut c.conveyor {
+                k.drag_share_of_rating = Some(share);
+                k.rated_connector_load_n = rated;
+            }
+            c.validate()
+        };
+        assert!(with_share(0.2, Some(2e6)).is_ok());
+        assert!(with_share(1.0, Some(2e6)).is_ok());
+        for (share, rated) in [
+            (0.0, Some(2e6)),
+            (1.5, Some(2e6)),
+            (f64::NAN, Some(2e6)),
+            (0.2, None),
+        ] {
+            match with_share(share, rated) {
+                Err(ConfigError::Invalid { field, .. }) => {
+                    assert_eq!(field, "conveyor.drag_share_of_rating", "{share} {rated:?}")
+                }
+                other => panic!("{share} {rated:?}: {other:?}"),
+            }
+        }
+    }
 }

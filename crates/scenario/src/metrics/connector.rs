@@ -68,14 +68,19 @@ pub(super) struct ConnectorLoad {
     pub(super) tick_peaks_n: PeakHistogram,
     /// Ticks on which some |f_c| was above the rated load.
     pub(super) ticks_above_rated: u64,
+    /// Ticks on which some |f_c| was above the share of it a cooperating face may use.
+    pub(super) ticks_above_share: u64,
 }
 
 impl ConnectorLoad {
     /// One tick whose largest |f_c| along the face was `peak_n`.
-    pub(super) fn record(&mut self, peak_n: f64, rated_n: Option<f64>) {
+    pub(super) fn record(&mut self, peak_n: f64, rated_n: Option<f64>, share_n: Option<f64>) {
         self.tick_peaks_n.push(peak_n);
         if rated_n.is_some_and(|rated| peak_n > rated) {
             self.ticks_above_rated += 1;
+        }
+        if share_n.is_some_and(|share| peak_n > share) {
+            self.ticks_above_share += 1;
         }
     }
 
@@ -135,15 +140,20 @@ mod tests {
     }
 
     #[test]
-    fn time_above_the_rating_counts_ticks_with_any_connector_above_it() {
+    fn time_above_the_rating_and_its_share_counts_ticks_with_any_connector_above_them() {
         let mut c = ConnectorLoad::default();
         for peak in [0.0, 1.5e6, 2.0e6, 2.5e6, 3.0e6, 1.0e6] {
-            c.record(peak, Some(2.0e6));
+            c.record(peak, Some(2.0e6), Some(1.0e6));
         }
         // Strictly above: 2.0 MN on a 2.0 MN rating is at it, not above.
         assert_eq!(c.ticks_above_rated, 2);
+        // Half the rating: 1.5, 2.0, 2.5 and 3.0 MN are above 1.0 MN, 1.0 MN itself is not.
+        assert_eq!(c.ticks_above_share, 4);
         let mut unrated = ConnectorLoad::default();
-        unrated.record(3.0e6, None);
-        assert_eq!(unrated.ticks_above_rated, 0);
+        unrated.record(3.0e6, None, None);
+        assert_eq!(
+            (unrated.ticks_above_rated, unrated.ticks_above_share),
+            (0, 0)
+        );
     }
 }

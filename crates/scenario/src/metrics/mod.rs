@@ -113,6 +113,10 @@ pub struct FaceMetrics {
     /// the control period, s; null without a rating (or without a chain).
     #[serde(default)]
     pub time_above_rated_s: Option<f64>,
+    /// Ticks on which some |f_c| was above `conveyor.drag_share_of_rating` of the rating
+    /// (strictly), times the control period, s; absent without a share.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_above_drag_share_s: Option<f64>,
     /// The supports that never reached their target: |y_j − (its plan's end)| beyond
     /// [`PASS_TOLERANCE_M`] at the end of the run, in support order (a plan without an end, the
     /// sine, has no target). A run stopped before a support's push was due lists it too.
@@ -140,6 +144,9 @@ pub struct FacePlan {
     pub joint_limit_deg: Option<f64>,
     /// The connectors' rated load, N, when the face has a chain with a rating.
     pub rated_connector_load_n: Option<f64>,
+    /// The share of it a cooperating face may use (`conveyor.drag_share_of_rating`), as a
+    /// load, N.
+    pub drag_share_load_n: Option<f64>,
 }
 
 /// A support is where its plan ends once it is this close, unless the config says otherwise, m.
@@ -235,7 +242,8 @@ impl Metrics {
         }
         self.face.max_coupling_force_n = self.face.max_coupling_force_n.max(peak_n);
         let rated_n = self.plan.as_ref().and_then(|p| p.rated_connector_load_n);
-        self.connectors.record(peak_n, rated_n);
+        let share_n = self.plan.as_ref().and_then(|p| p.drag_share_load_n);
+        self.connectors.record(peak_n, rated_n, share_n);
         if rows.len() > 1 {
             self.face.straightness_max_mm = self.face.straightness_max_mm.max((hi - lo) * 1e3);
         }
@@ -353,6 +361,9 @@ impl Metrics {
         face.time_above_rated_s = plan
             .rated_connector_load_n
             .map(|_| self.connectors.ticks_above_rated as f64 * plan.dt_s);
+        face.time_above_drag_share_s = plan
+            .drag_share_load_n
+            .map(|_| self.connectors.ticks_above_share as f64 * plan.dt_s);
         face.final_error_mm = final_errors_mm(plan, final_positions_m);
         face.stalls = stalls(plan, final_positions_m);
         face.stall_count = face.stalls.len();

@@ -47,6 +47,7 @@ fn run(lag_m: f64, bend_deg: f64) -> FaceMetrics {
         dt_s: 1e-3,
         joint_limit_deg: Some(1.0),
         rated_connector_load_n: None,
+        drag_share_load_n: None,
     };
     let mut m = Metrics::new(vec![(0.0, 10.0); 3], false).with_plan(plan.clone());
     let mut last = [0.0; 3];
@@ -96,6 +97,7 @@ fn face_metrics_score_the_pass_the_bends_and_the_end() {
         dt_s: 1e-3,
         joint_limit_deg: None,
         rated_connector_load_n: None,
+        drag_share_load_n: None,
     });
     stuck.record(
         &[
@@ -137,6 +139,7 @@ fn stalls_final_errors_and_connector_force() {
         dt_s: 1e-3,
         joint_limit_deg: Some(1.0),
         rated_connector_load_n: Some(2.5e6),
+        drag_share_load_n: Some(1.0e6),
     };
     let mut m = Metrics::new(vec![(0.0, 10.0); 3], false).with_plan(plan);
     let end = [0.098, 0.1005, 0.103];
@@ -179,6 +182,8 @@ fn stalls_final_errors_and_connector_force() {
     assert_eq!(f.connector_force_p99_n, 3e6);
     let above = f.time_above_rated_s.expect("a rating");
     assert!((above - 2e-3).abs() < 1e-12, "{above}");
+    let above_share = f.time_above_drag_share_s.expect("a share");
+    assert!((above_share - 2e-3).abs() < 1e-12, "{above_share}");
     // Without a rating there is no time above it; a sine has no end to stall short of.
     let mut sine = Metrics::new(vec![(0.0, 10.0)], false).with_plan(FacePlan {
         pass_tolerance_m: PASS_TOLERANCE_M,
@@ -190,9 +195,11 @@ fn stalls_final_errors_and_connector_force() {
         dt_s: 1e-3,
         joint_limit_deg: None,
         rated_connector_load_n: None,
+        drag_share_load_n: None,
     });
     sine.record(&[TraceRow::default()], &[false]);
     let f = sine.face(&[0.3]);
     assert_eq!(f.time_above_rated_s, None);
+    assert_eq!(f.time_above_drag_share_s, None);
     assert_eq!((f.final_error_mm, f.stalls), (vec![None], vec![]));
 }
