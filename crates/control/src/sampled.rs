@@ -135,11 +135,6 @@ impl SampledObserver {
         }
     }
 
-    /// The correction gain K (per sample).
-    pub fn gain(&self) -> [f64; ORDER] {
-        self.gain
-    }
-
     /// Reset onto a measurement, its speed and acceleration given: the samples on the bus are
     /// taken to have seen the rod where it is now.
     pub fn anchor(&mut self, position_m: f64, velocity_mps: f64, acceleration_mps2: f64) {
@@ -188,8 +183,9 @@ impl SampledObserver {
         let delta = SVector::<f64, ORDER>::from(self.gain) * (sample_m - seen);
         let start = latency - self.past_positions.len().min(latency);
         for (i, p) in self.past_positions.iter_mut().enumerate() {
+            // The first row of the chain over `age`: δ1 + δ2·age + δ3·age²/2.
             let age = (start + i) as f64 * self.dt_s;
-            *p += (chain::<ORDER>(age) * delta)[0];
+            *p += delta[0] + age * (delta[1] + 0.5 * age * delta[2]);
         }
         let now = chain::<ORDER>(latency as f64 * self.dt_s) * delta;
         for (z, d) in self.z.iter_mut().zip(now.iter()) {

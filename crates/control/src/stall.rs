@@ -44,13 +44,25 @@ impl Default for StallParams {
     }
 }
 
-/// What one tick's check found.
+/// A change of a support's stalled flag from one tick to the next.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StallEvent {
     /// This tick the ram was declared stalled.
     Stalled,
     /// This tick a stalled ram moved again by `min_progress_m`.
     Freed,
+}
+
+impl StallEvent {
+    /// The event between a tick whose flag was `was` and one whose flag `is` (the support's
+    /// own watch, the practice's own flag, or the flag a support process sent the plant).
+    pub fn between(was: bool, is: bool) -> Option<Self> {
+        match (was, is) {
+            (false, true) => Some(Self::Stalled),
+            (true, false) => Some(Self::Freed),
+            _ => None,
+        }
+    }
 }
 
 /// One support's stall watch.
@@ -83,39 +95,32 @@ impl StallWatch {
 
     /// One tick: `pushing` (the support is under its own control and its push runs),
     /// `full_opening` (its command is at the limit), and the ram's measured position.
-    pub fn check(
-        &mut self,
-        pushing: bool,
-        full_opening: bool,
-        position_m: f64,
-    ) -> Option<StallEvent> {
+    /// [`Self::is_stalled`] says the outcome.
+    pub fn check(&mut self, pushing: bool, full_opening: bool, position_m: f64) {
         let progress = self.params.min_progress_m;
         if let Some(at) = self.stalled_at_m {
             if (position_m - at).abs() >= progress {
                 self.stalled_at_m = None;
                 self.since_m = None;
                 self.ticks_without_progress = 0;
-                return Some(StallEvent::Freed);
             }
-            return None;
+            return;
         }
         if !(pushing && full_opening) {
             self.since_m = None;
             self.ticks_without_progress = 0;
-            return None;
+            return;
         }
         let since = *self.since_m.get_or_insert(position_m);
         if (position_m - since).abs() >= progress {
             self.since_m = Some(position_m);
             self.ticks_without_progress = 0;
-            return None;
+            return;
         }
         self.ticks_without_progress += 1;
         if self.ticks_without_progress >= self.window_ticks {
             self.stalled_at_m = Some(position_m);
-            return Some(StallEvent::Stalled);
         }
-        None
     }
 }
 
@@ -127,11 +132,26 @@ mod tests {
         StallWatch::new(StallParams::default(), 1e-3)
     }
 
+    /// One check, and the event its flag's change makes.
+    fn check(w: &mut StallWatch, pushing: bool, full: bool, y: f64) -> Option<StallEvent> {
+        let was = w.is_stalled();
+        w.check(pushing, full, y);
+        StallEvent::between(was, w.is_stalled())
+    }
+
+    #[test]
+    fn an_event_is_a_change_of_the_flag() {
+        assert_eq!(StallEvent::between(false, true), Some(StallEvent::Stalled));
+        assert_eq!(StallEvent::between(true, false), Some(StallEvent::Freed));
+        assert_eq!(StallEvent::between(true, true), None);
+        assert_eq!(StallEvent::between(false, false), None);
+    }
+
     #[test]
     fn a_ram_that_stands_at_full_opening_stalls_once_after_the_window() {
         let mut w = watch();
         let events: Vec<(u64, StallEvent)> = (0..10_000u64)
-            .filter_map(|k| w.check(true, true, 0.1 + 1e-7 * k as f64).map(|e| (k, e)))
+            .filter_map(|k| check(&mut w, true, true, 0.1 + 1e-7 * k as f64).map(|e| (k, e)))
             .collect();
         assert_eq!(events, vec![(2_999, StallEvent::Stalled)]);
         assert!(w.is_stalled());
@@ -141,23 +161,23 @@ mod tests {
     fn a_slow_ram_that_keeps_moving_does_not_stall() {
         // 2 mm/s: 5 mm every 2.5 s, inside the 3 s window.
         let mut w = watch();
-        assert!((0..20_000u64).all(|k| w.check(true, true, 2e-6 * k as f64).is_none()));
+        assert!((0..20_000u64).all(|k| check(&mut w, true, true, 2e-6 * k as f64).is_none()));
     }
 
     #[test]
     fn only_full_opening_counts() {
         let mut w = watch();
         // Held by the governor or idle: standing still is not a stall.
-        assert!((0..10_000u64).all(|k| w.check(k % 2 == 0, k % 2 == 1, 0.0).is_none()));
+        assert!((0..10_000u64).all(|k| check(&mut w, k % 2 == 0, k % 2 == 1, 0.0).is_none()));
         // The window starts again after a tick below the limit.
         for _ in 0..2_500 {
-            assert_eq!(w.check(true, true, 0.0), None);
+            assert_eq!(check(&mut w, true, true, 0.0), None);
         }
-        assert_eq!(w.check(true, false, 0.0), None);
+        assert_eq!(check(&mut w, true, false, 0.0), None);
         for _ in 0..2_999 {
-            assert_eq!(w.check(true, true, 0.0), None);
+            assert_eq!(check(&mut w, true, true, 0.0), None);
         }
-        assert_eq!(w.check(true, true, 0.0), Some(StallEvent::Stalled));
+        assert_eq!(check(&mut w, true, true, 0.0), Some(StallEvent::Stalled));
     }
 
     #[test]
@@ -167,9 +187,9 @@ mod tests {
             w.check(true, true, 0.2);
         }
         assert!(w.is_stalled());
-        assert_eq!(w.check(true, true, 0.204), None);
-        assert_eq!(w.check(false, false, 0.2051), Some(StallEvent::Freed));
+        assert_eq!(check(&mut w, true, true, 0.204), None);
+        assert_eq!(check(&mut w, false, false, 0.2051), Some(StallEvent::Freed));
         assert!(!w.is_stalled());
-        assert_eq!(w.check(true, true, 0.21), None);
+        assert_eq!(check(&mut w, true, true, 0.21), None);
     }
 }

@@ -183,19 +183,26 @@ impl Engine {
         }
         for (j, report) in self.out.reports.iter().enumerate() {
             note_into(&mut self.faults, tick, j, *report);
-            if report.stall == Some(StallEvent::Stalled) {
-                let stall = scenario::summary::Stalled {
-                    support: j,
-                    tick,
-                    t_s,
-                    chain_force_n: self.recorder.last_coupling_force_n(j),
-                };
-                self.faults.stalled.push(stall);
-                if self.config.controller.stall_params().on_stall == OnStall::Stop
-                    && self.faults.stopped_at.is_none()
-                {
-                    self.faults.stopped_at = Some(stall);
+            match report.stall {
+                Some(StallEvent::Stalled) => {
+                    let stall = scenario::summary::Stalled {
+                        support: j,
+                        tick,
+                        t_s,
+                        chain_force_n: self.recorder.last_coupling_force_n(j),
+                    };
+                    self.faults.stalled.push(stall);
+                    if self.config.controller.stall_params().on_stall == OnStall::Stop
+                        && self.faults.stopped_at.is_none()
+                    {
+                        self.faults.stopped_at = Some(stall);
+                    }
                 }
+                Some(StallEvent::Freed) => self
+                    .faults
+                    .freed
+                    .push(scenario::summary::Recovered { support: j, tick }),
+                None => {}
             }
         }
         self.integrate(t_s)?;
@@ -283,11 +290,6 @@ fn note_into(faults: &mut scenario::summary::Faults, tick: u64, support: usize, 
     if r.recovered {
         faults
             .recovered
-            .push(scenario::summary::Recovered { support, tick });
-    }
-    if r.stall == Some(StallEvent::Freed) {
-        faults
-            .freed
             .push(scenario::summary::Recovered { support, tick });
     }
 }

@@ -264,11 +264,7 @@ impl SupportLogic {
             measured_position_m,
         );
         out.stalled |= self.stall.is_stalled();
-        let stall = match (self.last_output.stalled, out.stalled) {
-            (false, true) => Some(StallEvent::Stalled),
-            (true, false) => Some(StallEvent::Freed),
-            _ => None,
-        };
+        let stall = StallEvent::between(self.last_output.stalled, out.stalled);
         self.last_output = out;
         let newly_degraded = if before.is_none() { now } else { None };
         (

@@ -247,11 +247,7 @@ impl WireSupports {
                 let newly_degraded = c.degradation.filter(|_| !side.degraded);
                 let recovered = side.degraded && c.degradation.is_none();
                 side.degraded = c.degradation.is_some();
-                let stall = match (side.stalled, c.output.stalled) {
-                    (false, true) => Some(control::StallEvent::Stalled),
-                    (true, false) => Some(control::StallEvent::Freed),
-                    _ => None,
-                };
+                let stall = control::StallEvent::between(side.stalled, c.output.stalled);
                 side.stalled = c.output.stalled;
                 side.live = true;
                 side.last_valid_v = c.output.command_v;
