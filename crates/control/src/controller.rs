@@ -33,6 +33,9 @@ pub struct NeighbourEstimate {
     /// It has declared its push stalled (or given it up): its stroke is no guide.
     #[serde(default)]
     pub stalled: bool,
+    /// How heavily the pan chain loads its node (its governor's estimate).
+    #[serde(default)]
+    pub load: crate::governor::PanLoad,
 }
 
 /// One control tick's input.

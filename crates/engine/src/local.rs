@@ -101,6 +101,7 @@ impl Supports for LocalSupports {
                         plan_time_s: r.governor.plan_time_s,
                         degraded: o.degraded,
                         stalled: o.stalled,
+                        load: r.governor.load,
                     });
                 }
             }

@@ -84,6 +84,11 @@ fn pan_geometry(config: &ValidConfig) -> Option<PanGeometry> {
     Some(PanGeometry {
         pan_length_m: chain.pan_length_m,
         free_angle_rad: chain.joint_limit_rad(),
+        stop_stiffness_n_m_per_rad: chain.stop_stiffness_n_m_per_rad,
+        drag_limit_n: chain
+            .rated_connector_load_n
+            .zip(chain.drag_share_of_rating)
+            .map(|(rated, share)| rated * share),
     })
 }
 
@@ -243,6 +248,8 @@ impl SupportLogic {
                 bend_rad: n.bend_rad,
                 plan_time_s: n.plan_time_s,
                 failed: n.degraded,
+                stalled: n.stalled,
+                load: n.load,
             })
         });
         let shaped = self.governor.step(t_s, own, views, self.neighbours_exist);
@@ -277,6 +284,7 @@ impl SupportLogic {
                     bend_rad: shaped.bend_rad,
                     holding: shaped.holding,
                     plan_time_s: Some(shaped.plan_time_s),
+                    load: shaped.load,
                 },
                 stall,
             },

@@ -2,12 +2,13 @@
 //! (with the estimate it was computed from), decoded and checked by the plant; an estimate read
 //! back as a neighbour's.
 
-use control::governor::GovernorReport;
+use control::governor::{GovernorReport, PanLoad};
 use control::{ControlOutput, Degradation, Estimate as DomainEstimate, NeighbourEstimate};
 
 use super::layout::{
-    Command, CommandStatus, ESTIMATE_ACTIVE, ESTIMATE_DEGRADED, ESTIMATE_HOLDING, ESTIMATE_STALLED,
-    Estimate, Expect, Header, Rejected,
+    Command, CommandStatus, ESTIMATE_ACTIVE, ESTIMATE_DEGRADED, ESTIMATE_HOLDING,
+    ESTIMATE_LOAD_AT_LIMIT, ESTIMATE_LOAD_HEAVY, ESTIMATE_STALLED, Estimate, Expect, Header,
+    Rejected,
 };
 
 /// Why a support is in the safe state, on the wire.
@@ -74,7 +75,8 @@ impl Command {
             flags: flag(out.active, ESTIMATE_ACTIVE)
                 | flag(out.degraded, ESTIMATE_DEGRADED)
                 | flag(report.holding, ESTIMATE_HOLDING)
-                | flag(out.stalled, ESTIMATE_STALLED),
+                | flag(out.stalled, ESTIMATE_STALLED)
+                | load_flags(report.load),
             neighbour_stale: u32::from(neighbour_stale),
         }
     }
@@ -207,6 +209,27 @@ impl Estimate {
             plan_time_s: Some(self.plan_time_s).filter(|t| t.is_finite()),
             degraded: self.flags & ESTIMATE_DEGRADED != 0,
             stalled: self.flags & ESTIMATE_STALLED != 0,
+            load: load_of(self.flags),
         }
+    }
+}
+
+/// The two load bits of a governor's [`PanLoad`].
+fn load_flags(load: PanLoad) -> u32 {
+    match load {
+        PanLoad::Light => 0,
+        PanLoad::Heavy => ESTIMATE_LOAD_HEAVY,
+        PanLoad::AtLimit => ESTIMATE_LOAD_AT_LIMIT,
+    }
+}
+
+/// The [`PanLoad`] the load bits of `flags` say (the heavier where both are set).
+fn load_of(flags: u32) -> PanLoad {
+    if flags & ESTIMATE_LOAD_AT_LIMIT != 0 {
+        PanLoad::AtLimit
+    } else if flags & ESTIMATE_LOAD_HEAVY != 0 {
+        PanLoad::Heavy
+    } else {
+        PanLoad::Light
     }
 }

@@ -129,7 +129,8 @@ pub struct Estimate {
     /// How far along its plan the support is, τ: the plan time its reference stands at, s
     /// (NaN: none).
     pub plan_time_s: f64,
-    /// [`ESTIMATE_ACTIVE`] | [`ESTIMATE_DEGRADED`] | [`ESTIMATE_HOLDING`].
+    /// [`ESTIMATE_ACTIVE`] | [`ESTIMATE_DEGRADED`] | [`ESTIMATE_HOLDING`] |
+    /// [`ESTIMATE_STALLED`] | [`ESTIMATE_LOAD_HEAVY`] | [`ESTIMATE_LOAD_AT_LIMIT`].
     pub flags: u32,
     pub reserved: u32,
 }
@@ -143,6 +144,12 @@ pub const ESTIMATE_HOLDING: u32 = 4;
 /// The support has declared its push stalled (no progress with its valve open) or given it
 /// up: its neighbours leave it out of their interlocks.
 pub const ESTIMATE_STALLED: u32 = 8;
+/// The pan chain loads the support's node from `drag_slow_at` of the drag limit on: neighbours
+/// slow (`control::PanLoad::Heavy`).
+pub const ESTIMATE_LOAD_HEAVY: u32 = 16;
+/// ... from `drag_hold_at` of it on: neighbours hold (`control::PanLoad::AtLimit`). Both load
+/// bits clear: `Light`. A peer that sets neither is read as light.
+pub const ESTIMATE_LOAD_AT_LIMIT: u32 = 32;
 
 /// Plant → monitors, once at start and kept for late subscribers: what the face is.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]

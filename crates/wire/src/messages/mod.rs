@@ -84,6 +84,7 @@ mod tests {
                 bend_rad: Some(0.01),
                 holding: true,
                 plan_time_s: Some(0.004),
+                load: control::governor::PanLoad::Heavy,
             },
         };
         let header = Header::new(2, 7, 99, 5, 0.005);
@@ -98,8 +99,9 @@ mod tests {
         );
         assert_eq!(
             e.flags,
-            ESTIMATE_ACTIVE | ESTIMATE_HOLDING | ESTIMATE_STALLED
+            ESTIMATE_ACTIVE | ESTIMATE_HOLDING | ESTIMATE_STALLED | ESTIMATE_LOAD_HEAVY
         );
+        assert_eq!(n.load, control::governor::PanLoad::Heavy);
         assert_eq!((e.planned_m, e.reference_m), (0.3, 0.25));
         let idle = Command::new(
             Header::new(0, 7, 99, 5, 0.005),

@@ -21,129 +21,15 @@
 //! its ram stands (a restart, a sensor's return) catches up with its plan without a bump, then
 //! follows the plan's own time again, exactly.
 
+mod params;
+
+pub use params::{
+    GovernorParams, GovernorReport, LEAD_BAND_RESOLUTIONS, NeighbourView, PanGeometry, PanLoad,
+};
+
 use serde::{Deserialize, Serialize};
 
 use crate::trajectory::{Reference, Trajectory};
-
-/// When the governor slows and holds a support's plan.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct GovernorParams {
-    /// Slowing starts when the worst bend an advance of this support would deepen reaches
-    /// this share of the connectors' free angle (the plan's own bends stay below it).
-    pub slow_at: f64,
-    /// The plan is held (no progress) from this share of the free angle on.
-    pub hold_at: f64,
-    /// Slowing starts when the reference leads the support's own estimated position by this
-    /// much (its ram is not following), m.
-    pub lead_slow_m: f64,
-    /// ... and it is held from this lead on, m.
-    pub lead_hold_m: f64,
-    /// A support behind its plan progresses at up to this many times the plan's speed.
-    pub catch_up: f64,
-    /// A delay d (plan time behind the clock) is closed at this rate, k_c·d, up to the
-    /// `catch_up` speed; well below the lags' bandwidth, so the catch-up does not ring, 1/s.
-    pub catch_up_gain_per_s: f64,
-    /// Rate of each of the three lags the progress rate follows its target through, 1/s.
-    pub bandwidth_per_s: f64,
-    /// A support ahead of a neighbour on the plan by this much plan time starts to slow, s.
-    pub sync_slow_s: f64,
-    /// ... and holds from this much on, s.
-    pub sync_hold_s: f64,
-    /// A neighbour without a new estimate for this many ticks counts as failed: a support that
-    /// is not behind it holds.
-    pub stale_ticks: u32,
-    /// A support this close to the end of its stroke finishes it whatever its neighbours do:
-    /// its last millimetres bend no connector much, and a ram released from rest to creep them
-    /// sticks and slips, m.
-    pub finish_m: f64,
-}
-
-impl Default for GovernorParams {
-    /// Chosen by measurement on the `longwall` preset's scenario files (docs/control.md): the
-    /// plan-time sync does the work; the bend thresholds are a backstop near the stop itself
-    /// (slowing earlier made supports creep, and creeping rams stick and slip).
-    fn default() -> Self {
-        Self {
-            slow_at: 0.95,
-            hold_at: 1.0,
-            lead_slow_m: 0.002,
-            lead_hold_m: 0.006,
-            catch_up: 1.5,
-            catch_up_gain_per_s: 0.5,
-            bandwidth_per_s: 8.0,
-            sync_slow_s: 0.2,
-            sync_hold_s: 1.2,
-            stale_ticks: 20,
-            finish_m: 0.005,
-        }
-    }
-}
-
-/// How many sensor resolutions a healthy ram may lag its reference before the governor takes
-/// it for one that cannot follow: the lead band starts at this many, and holds at three times
-/// it. A controller on a sensor of 1 mm steps and 0.3 mm of noise keeps a healthy lag of a few
-/// millimetres (measured on the `longwall` face: Me 3.9 mm), so a band of 2 mm would take every
-/// healthy ram for a lagging one and slow the face to a crawl.
-pub const LEAD_BAND_RESOLUTIONS: f64 = 5.0;
-
-impl GovernorParams {
-    /// These thresholds, widened for a sensor of `resolution_m` (quantisation step or noise σ,
-    /// the larger) where they are narrower than it can resolve: the lead band to at least
-    /// [`LEAD_BAND_RESOLUTIONS`] resolutions (slow) and three times that (hold), the finishing
-    /// distance to at least the slowing lead. A fine sensor leaves them as they are, bit for bit.
-    pub fn for_sensor(self, resolution_m: f64) -> Self {
-        let slow = LEAD_BAND_RESOLUTIONS * resolution_m;
-        Self {
-            lead_slow_m: self.lead_slow_m.max(slow),
-            lead_hold_m: self.lead_hold_m.max(3.0 * slow),
-            finish_m: self.finish_m.max(slow),
-            ..self
-        }
-    }
-}
-
-/// The conveyor as the governor sees it.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct PanGeometry {
-    /// Pan length L between neighbouring nodes, m.
-    pub pan_length_m: f64,
-    /// Free angle of a connector, rad.
-    pub free_angle_rad: f64,
-}
-
-impl PanGeometry {
-    /// The bend at a node between neighbours at `prev` and `next`:
-    /// θ = atan((y_next − y)/L) − atan((y − y_prev)/L).
-    pub fn bend_rad(&self, prev: f64, own: f64, next: f64) -> f64 {
-        let l = self.pan_length_m;
-        ((next - own) / l).atan() - ((own - prev) / l).atan()
-    }
-}
-
-/// What one neighbour published the tick before.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct NeighbourView {
-    /// Its estimated position ẑ1, m.
-    pub position_m: f64,
-    /// The bend it estimated at its own node, rad (None at the face's ends).
-    pub bend_rad: Option<f64>,
-    /// How far along its plan it is, τ, s (None: a peer that does not say).
-    pub plan_time_s: Option<f64>,
-    /// It is not under its own control (safe state after a sensor fault).
-    pub failed: bool,
-}
-
-/// What a support's governor says about it to its neighbours each tick.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct GovernorReport {
-    /// The bend at its node from its own and its neighbours' estimates, rad.
-    pub bend_rad: Option<f64>,
-    /// The progress target is below the plan's: slowing or holding.
-    pub holding: bool,
-    /// Its plan time τ this tick, s.
-    pub plan_time_s: Option<f64>,
-}
 
 /// What shaping gave this tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -157,6 +43,8 @@ pub struct Shaped {
     pub holding: bool,
     /// The plan time τ the reference stands at, s.
     pub plan_time_s: f64,
+    /// How heavily the chain loads this support's node.
+    pub load: PanLoad,
 }
 
 /// How the governor shapes.
@@ -195,6 +83,10 @@ pub struct Governor {
     /// Where its ram is on the plan, s: τ less the lead beyond normal tracking (what it
     /// publishes and compares with its neighbours).
     ram_plan_time_s: f64,
+    /// Per neighbour (previous, next): it stalled, and this support drags it (within the drag
+    /// limit) instead of waiting for it, until it is no longer behind.
+    #[serde(default)]
+    dragging: [bool; 2],
 }
 
 /// The plan speed below which a lead is turned into plan time at this speed instead (at a
@@ -238,6 +130,7 @@ impl Governor {
             unheard_ticks: [0; 2],
             stopped: false,
             ram_plan_time_s: 0.0,
+            dragging: [false; 2],
         }
     }
 
@@ -295,14 +188,39 @@ impl Governor {
         self.last_seen
     }
 
-    /// min(f_sync, f_bend, f_failed) over the neighbours that are behind this support on the
-    /// plan (`exists` says which there are): its plan-time lead over each, the bend at that
+    /// Which neighbours this support drags (docs/control.md, "A ram that cannot move"): with a
+    /// drag limit, one that declares itself stalled, from then on until it is no longer behind
+    /// this support on the plan (dragged level, or freed and caught up), fails or goes unheard.
+    fn update_dragging(&mut self, views: &[Option<NeighbourView>; 2], exists: [bool; 2]) {
+        let p = self.params;
+        let drags = self.geometry.is_some_and(|g| g.drag_limit_n.is_some());
+        for i in 0..2 {
+            let Some(n) = views[i].filter(|_| exists[i] && drags) else {
+                self.dragging[i] = false;
+                continue;
+            };
+            let behind = n.plan_time_s.map_or(0.0, |tau| self.ram_plan_time_s - tau);
+            if n.failed || self.unheard_ticks[i] >= p.stale_ticks {
+                self.dragging[i] = false;
+            } else if n.stalled {
+                self.dragging[i] = true;
+            } else if behind <= p.sync_slow_s {
+                self.dragging[i] = false;
+            }
+        }
+    }
+
+    /// min(f_sync, f_bend, f_failed, f_load) over the neighbours that are behind this support on
+    /// the plan (`exists` says which there are): its plan-time lead over each, the bend at that
     /// neighbour's node (or its own) that an advance deepens, against the free angle; and 0
-    /// while one of them has failed or gone unheard for `stale_ticks`.
+    /// while one of them has failed or gone unheard for `stale_ticks`. A neighbour it drags
+    /// sets neither a plan-time nor a bend limit: the load limit does, on this support's own
+    /// node (`own_load_n`) and on what each neighbour reports of its own.
     fn neighbour_factor(
         &self,
         geometry: PanGeometry,
         own_bend: Option<f64>,
+        own_load_n: f64,
         views: &[Option<NeighbourView>; 2],
         exists: [bool; 2],
     ) -> f64 {
@@ -313,6 +231,17 @@ impl Governor {
             let Some(n) = views[i].filter(|_| exists[i]) else {
                 continue;
             };
+            if let Some(limit) = geometry.drag_limit_n {
+                // An advance loads this node further back (f_j falls) and a neighbour's further
+                // forward: the limit binds on a node held back here, on one dragged there.
+                let held_back = (-own_load_n).max(0.0);
+                f = f.min(ramp_down(held_back / limit, p.drag_slow_at, p.drag_hold_at));
+                f = f.min(match n.load {
+                    PanLoad::Light => 1.0,
+                    PanLoad::Heavy => 0.5,
+                    PanLoad::AtLimit => 0.0,
+                });
+            }
             // A peer that does not publish its plan time counts as level with this support.
             let behind = n.plan_time_s.map_or(0.0, |tau| own_time - tau);
             if behind < 0.0 {
@@ -322,9 +251,16 @@ impl Governor {
             if n.failed || self.unheard_ticks[i] >= p.stale_ticks {
                 return 0.0;
             }
-            f = f.min(ramp_down(behind, p.sync_slow_s, p.sync_hold_s));
-            // An advance here raises the bend at a neighbour's node and lowers its own.
-            let deepened = n.bend_rad.unwrap_or(0.0).max(own_bend.map_or(0.0, |b| -b));
+            // An advance here raises the bend at a neighbour's node and lowers its own. A
+            // neighbour dragged sets no plan-time limit and lets its own joint lock; this
+            // support's own joint stays free, so that the drag does not load it as well.
+            let own_deepened = own_bend.map_or(0.0, |b| -b);
+            let deepened = if self.dragging[i] {
+                own_deepened
+            } else {
+                f = f.min(ramp_down(behind, p.sync_slow_s, p.sync_hold_s));
+                n.bend_rad.unwrap_or(0.0).max(own_deepened)
+            };
             f = f.min(ramp_down(
                 deepened / geometry.free_angle_rad,
                 p.slow_at,
@@ -350,6 +286,14 @@ impl Governor {
             }
             _ => None,
         };
+        let bend_of = |i: usize| views[i].filter(|_| exists[i]).and_then(|v| v.bend_rad);
+        let own_load_n = self
+            .geometry
+            .map_or(0.0, |g| g.node_load_n(bend_of(0), own_bend, bend_of(1)));
+        // What neighbours need to hear: how hard this node is dragged forward.
+        let load = self.geometry.map_or(PanLoad::Light, |g| {
+            g.load_class(own_load_n.max(0.0), &self.params)
+        });
         if self.warp == Warp::Off {
             let reference = self.plan.sample(t_s);
             return Shaped {
@@ -358,6 +302,7 @@ impl Governor {
                 bend_rad: own_bend,
                 holding: false,
                 plan_time_s: t_s,
+                load,
             };
         }
         let p = self.params;
@@ -370,13 +315,14 @@ impl Governor {
         let ram_time = self.plan_time_s
             - (lead - p.lead_slow_m).max(0.0) / planned.velocity_mps.max(RAM_SPEED_FLOOR_MPS);
         self.ram_plan_time_s = ram_time;
+        self.update_dragging(&views, exists);
         let mut f = ramp_down(lead, p.lead_slow_m, p.lead_hold_m);
         let finishing = self
             .plan
             .final_position_m()
             .is_some_and(|end| (end - own_position_m).abs() < p.finish_m);
         if let Some(g) = self.geometry.filter(|_| !finishing) {
-            f = f.min(self.neighbour_factor(g, own_bend, &views, exists));
+            f = f.min(self.neighbour_factor(g, own_bend, own_load_n, &views, exists));
         }
         if self.stopped {
             f = 0.0;
@@ -400,6 +346,7 @@ impl Governor {
         let mut shaped = Shaped {
             bend_rad: own_bend,
             holding: f < 1.0,
+            load,
             ..self.shape()
         };
         // Held to a standstill, the ram rests on its oil with the valve centred, as between
@@ -442,6 +389,7 @@ impl Governor {
             bend_rad: None,
             holding: false,
             plan_time_s: self.ram_plan_time_s,
+            load: PanLoad::Light,
         }
     }
 }
@@ -467,6 +415,8 @@ mod tests {
     const GEOMETRY: PanGeometry = PanGeometry {
         pan_length_m: 1.75,
         free_angle_rad: 1.0 * std::f64::consts::PI / 180.0,
+        stop_stiffness_n_m_per_rad: 5e8,
+        drag_limit_n: None,
     };
 
     fn quiet(position: f64) -> Option<NeighbourView> {
@@ -475,6 +425,7 @@ mod tests {
             bend_rad: Some(0.0),
             plan_time_s: None,
             failed: false,
+            ..NeighbourView::default()
         })
     }
 
@@ -575,6 +526,7 @@ mod tests {
                 bend_rad: Some(share * limit),
                 plan_time_s: None,
                 failed: false,
+                ..NeighbourView::default()
             })
         };
         for k in 0..8000 {
@@ -603,6 +555,7 @@ mod tests {
             bend_rad: Some(0.0),
             plan_time_s: Some(plan_time_s),
             failed: false,
+            ..NeighbourView::default()
         })
     }
 
@@ -675,6 +628,71 @@ mod tests {
             [true, true],
         );
         assert!(!s.holding, "{s:?}");
+    }
+
+    /// The static load of the stops on a node: a node bent past the free angle alone is pushed
+    /// back to the line with 2M/L (the chain's own single-joint force), each neighbour of it
+    /// pulled with M/L; bends within the free angle load nothing.
+    #[test]
+    fn a_node_bent_past_its_stop_is_loaded_by_the_stop_law() {
+        let g = GEOMETRY;
+        let excess = 1e-3;
+        let bent = g.free_angle_rad + excess;
+        let moment = g.stop_stiffness_n_m_per_rad * excess;
+        let middle = g.node_load_n(Some(0.0), Some(bent), Some(0.0));
+        assert!(
+            (middle - 2.0 * moment / g.pan_length_m).abs() < 1e-6,
+            "{middle}"
+        );
+        let beside = g.node_load_n(None, Some(0.0), Some(bent));
+        assert!((beside + moment / g.pan_length_m).abs() < 1e-6, "{beside}");
+        let free = 0.99 * g.free_angle_rad;
+        assert_eq!(g.node_load_n(Some(free), Some(-free), Some(free)), 0.0);
+    }
+
+    /// Next to a neighbour stuck behind on its plan, the support waits for it; once that
+    /// neighbour declares itself stalled and the face allows a drag, the support goes on (the
+    /// neighbour's lag and its locked joint no longer hold it), and a load at the limit
+    /// reported by the neighbour holds it again.
+    #[test]
+    fn a_stalled_neighbour_is_dragged_within_the_load_limit() {
+        let limited = PanGeometry {
+            drag_limit_n: Some(2e5),
+            ..GEOMETRY
+        };
+        let run = |geometry: PanGeometry, stalled: bool, load: PanLoad| {
+            let mut g = Governor::new(GovernorParams::default(), Some(geometry), push(), 1e-3);
+            let mut s = None;
+            for k in 0..12_000 {
+                let t = f64::from(k) * 1e-3;
+                let y = g.plan.sample(g.plan_time_s).position_m;
+                // Dragged along 20 mm behind, its own joint just on its stop (a pull of 29 kN
+                // on this support, well within the limit), this support's joint free, and its
+                // plan time stuck at the start.
+                let stuck = NeighbourView {
+                    stalled,
+                    load,
+                    bend_rad: Some(geometry.free_angle_rad + 1e-4),
+                    ..on_plan_at(y - 0.02, 1.0).expect("a view")
+                };
+                s = Some(g.step(t, y, [quiet(y), Some(stuck)], [true, true]));
+            }
+            (s.expect("stepped"), g.plan_time_s)
+        };
+        let (waits, waited_at) = run(limited, false, PanLoad::Light);
+        assert!(waits.holding && waited_at < 3.0, "{waits:?} at {waited_at}");
+        let (drags, dragged_to) = run(limited, true, PanLoad::Light);
+        assert!(
+            !drags.holding && dragged_to > 11.0,
+            "{drags:?} at {dragged_to}"
+        );
+        let (no_drag, _) = run(GEOMETRY, true, PanLoad::Light);
+        assert!(no_drag.holding, "without a limit it waits: {no_drag:?}");
+        let (at_limit, stopped_at) = run(limited, true, PanLoad::AtLimit);
+        assert!(
+            at_limit.holding && stopped_at < 3.0,
+            "{at_limit:?} at {stopped_at}"
+        );
     }
 
     /// After a takeover without cooperation, the reference starts on the ram at rest, catches
