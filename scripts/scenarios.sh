@@ -98,8 +98,11 @@ write stalled-ram <<'EOF'
 # to its end either way; after 3 s at full opening without 5 mm of progress the support
 # declares itself stalled (`controller.stall_watch`): the terminal names it once, and
 # `faults.stalled` in summary.json lists it; `face.stalls` names the supports that never reached
-# their target. Set `controller.stall_watch.on_stall = "stop"` to stop the face at the stall
-# instead (exit status 3, the support, the tick and the chain's load in the error).
+# their target. Not freed within 30 s it is left behind (`faults.left_behind`, named once). Set
+# `controller.stall_watch.on_stall = "stop"` to stop the face there instead (exit status 3, the
+# support, the tick and the chain's load in the error), or `conveyor.drag_share_of_rating` to
+# let the governor's neighbours drag it within that share of the rating and go around it once
+# it is left behind (docs/control.md, "Dragging a stalled neighbour").
 ---
 # the stalled ram
 [[overrides]]
@@ -118,7 +121,7 @@ write stalled-pair <<'EOF'
 # pass on, so neither moves on its own and each holds the other back. Both stall at once and
 # for good; each declares it (`faults.stalled` in summary.json, named once on the terminal).
 # As with `stalled-ram.toml`, the cooperative mode says how the face ends, and
-# `controller.stall_watch.on_stall = "stop"` stops it at the first stall instead.
+# `controller.stall_watch.on_stall = "stop"` stops it where the first is left behind instead.
 ---
 # the stalled pair
 [[overrides]]

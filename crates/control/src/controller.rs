@@ -36,6 +36,12 @@ pub struct NeighbourEstimate {
     /// How heavily the pan chain loads its node (its governor's estimate).
     #[serde(default)]
     pub load: crate::governor::PanLoad,
+    /// It drags a stalled neighbour of its own.
+    #[serde(default)]
+    pub dragging: bool,
+    /// Go around it: it is left behind, or held by a neighbour that is (its governor yields).
+    #[serde(default)]
+    pub around: bool,
 }
 
 /// One control tick's input.
@@ -90,6 +96,10 @@ pub struct ControlOutput {
     /// valve open (or gave the push up).
     #[serde(default)]
     pub stalled: bool,
+    /// Set while it is stalled and was not freed within `left_behind_after_s`: its
+    /// neighbours go around it.
+    #[serde(default)]
+    pub left_behind: bool,
     /// The reference position the controller tracked, m (None when it tracked none: idle by
     /// fault, or open loop).
     pub reference_m: Option<f64>,
@@ -105,6 +115,7 @@ impl ControlOutput {
             saturated: false,
             degraded: true,
             stalled: false,
+            left_behind: false,
             reference_m: None,
         }
     }

@@ -355,6 +355,7 @@ impl Controller for Nnoc {
             saturated: saturated && active,
             degraded: false,
             stalled: false,
+            left_behind: false,
             reference_m: Some(input.reference.position_m),
         }
     }

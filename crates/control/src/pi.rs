@@ -68,6 +68,7 @@ impl Controller for Pi {
                 saturated: false,
                 degraded: false,
                 stalled: false,
+                left_behind: false,
                 reference_m: Some(input.reference.position_m),
             };
         }
@@ -96,6 +97,7 @@ impl Controller for Pi {
             saturated,
             degraded: false,
             stalled: false,
+            left_behind: false,
             reference_m: Some(input.reference.position_m),
         }
     }

@@ -7,6 +7,10 @@
 //! flag itself (`target_stroke`). The defaults are the practice's own abort rule (3 s without
 //! 5 mm of progress: the `longwall-installed` preset, docs/practice.md), so both report a stall
 //! on the same evidence.
+//!
+//! A stalled ram not freed within `left_behind_after_s` of its stall (its neighbours could not
+//! drag it within the drag limit, or were not allowed to) is left behind: the face goes around
+//! it, or stops there (`on_stall`). Freed later, it is no longer left behind.
 
 use serde::{Deserialize, Serialize};
 
@@ -15,11 +19,13 @@ use serde::{Deserialize, Serialize};
 #[serde(rename_all = "kebab-case")]
 pub enum OnStall {
     /// The face goes on: the stall is named and counted, the support publishes it, and the
-    /// cooperation decides what its neighbours do.
+    /// cooperation decides what its neighbours do (drag it, and go around it once it is left
+    /// behind).
     #[default]
     GoOn,
-    /// The run stops at the stall, with an error naming the support, the tick and the load the
-    /// pan chain puts on it; the run directory is written, marked incomplete.
+    /// The run stops where a stalled support is left behind (not freed within
+    /// `left_behind_after_s`), with an error naming the support, the tick and the load the pan
+    /// chain puts on it; the run directory is written, marked incomplete.
     Stop,
 }
 
@@ -31,6 +37,8 @@ pub struct StallParams {
     pub window_s: f64,
     /// The travel that counts as progress (and, once stalled, frees the ram), m.
     pub min_progress_m: f64,
+    /// A stalled ram not freed within this time of its stall is left behind, s.
+    pub left_behind_after_s: f64,
     pub on_stall: OnStall,
 }
 
@@ -39,6 +47,7 @@ impl Default for StallParams {
         Self {
             window_s: 3.0,
             min_progress_m: 0.005,
+            left_behind_after_s: 30.0,
             on_stall: OnStall::GoOn,
         }
     }
@@ -76,6 +85,11 @@ pub struct StallWatch {
     ticks_without_progress: u64,
     /// Where it stalled, m, while it stays stalled.
     stalled_at_m: Option<f64>,
+    #[serde(default)]
+    left_behind_ticks: u64,
+    /// Ticks it has been stalled since its stall (reset when freed).
+    #[serde(default)]
+    ticks_stalled: u64,
 }
 
 impl StallWatch {
@@ -86,11 +100,18 @@ impl StallWatch {
             since_m: None,
             ticks_without_progress: 0,
             stalled_at_m: None,
+            left_behind_ticks: (params.left_behind_after_s / dt_s).round().max(1.0) as u64,
+            ticks_stalled: 0,
         }
     }
 
     pub fn is_stalled(&self) -> bool {
         self.stalled_at_m.is_some()
+    }
+
+    /// Stalled and not freed within `left_behind_after_s`.
+    pub fn is_left_behind(&self) -> bool {
+        self.is_stalled() && self.ticks_stalled >= self.left_behind_ticks
     }
 
     /// One tick: `pushing` (the support is under its own control and its push runs),
@@ -103,6 +124,9 @@ impl StallWatch {
                 self.stalled_at_m = None;
                 self.since_m = None;
                 self.ticks_without_progress = 0;
+                self.ticks_stalled = 0;
+            } else {
+                self.ticks_stalled = self.ticks_stalled.saturating_add(1);
             }
             return;
         }
@@ -178,6 +202,25 @@ mod tests {
             assert_eq!(check(&mut w, true, true, 0.0), None);
         }
         assert_eq!(check(&mut w, true, true, 0.0), Some(StallEvent::Stalled));
+    }
+
+    /// Not freed within `left_behind_after_s` of its stall, a stalled ram is left behind, on
+    /// that tick and not before; freed, it is neither stalled nor left behind.
+    #[test]
+    fn a_stalled_ram_not_freed_in_time_is_left_behind() {
+        let mut w = watch();
+        for _ in 0..3_000 {
+            w.check(true, true, 0.2);
+        }
+        assert!(w.is_stalled() && !w.is_left_behind());
+        for _ in 1..30_000 {
+            w.check(true, true, 0.2);
+        }
+        assert!(!w.is_left_behind(), "one tick short of 30 s");
+        w.check(true, true, 0.2);
+        assert!(w.is_left_behind());
+        w.check(true, true, 0.206);
+        assert!(!w.is_stalled() && !w.is_left_behind());
     }
 
     #[test]

@@ -237,6 +237,7 @@ impl Controller for TargetStroke {
             saturated: false,
             degraded: false,
             stalled: matches!(self.phase, PushPhase::Stalled | PushPhase::TimedOut),
+            left_behind: false,
             reference_m: None,
         }
     }

@@ -192,17 +192,26 @@ impl Engine {
                         chain_force_n: self.recorder.last_coupling_force_n(j),
                     };
                     self.faults.stalled.push(stall);
-                    if self.config.controller.stall_params().on_stall == OnStall::Stop
-                        && self.faults.stopped_at.is_none()
-                    {
-                        self.faults.stopped_at = Some(stall);
-                    }
                 }
                 Some(StallEvent::Freed) => self
                     .faults
                     .freed
                     .push(scenario::summary::Recovered { support: j, tick }),
                 None => {}
+            }
+            if report.left_behind {
+                let left = scenario::summary::Stalled {
+                    support: j,
+                    tick,
+                    t_s,
+                    chain_force_n: self.recorder.last_coupling_force_n(j),
+                };
+                self.faults.left_behind.push(left);
+                if self.config.controller.stall_params().on_stall == OnStall::Stop
+                    && self.faults.stopped_at.is_none()
+                {
+                    self.faults.stopped_at = Some(left);
+                }
             }
         }
         self.integrate(t_s)?;

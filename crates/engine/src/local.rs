@@ -102,6 +102,8 @@ impl Supports for LocalSupports {
                         degraded: o.degraded,
                         stalled: o.stalled,
                         load: r.governor.load,
+                        dragging: r.governor.dragging,
+                        around: o.left_behind || r.governor.yielding,
                     });
                 }
             }

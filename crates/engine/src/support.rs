@@ -106,6 +106,8 @@ pub struct StepReport {
     pub governor: GovernorReport,
     /// Set on the tick the support declared its ram stalled, or a stalled ram moved again.
     pub stall: Option<StallEvent>,
+    /// Set on the tick a stalled support was left behind (not freed in time).
+    pub left_behind: bool,
 }
 
 /// A support taking over a running face (a restart): what it learns from the plant.
@@ -250,6 +252,8 @@ impl SupportLogic {
                 failed: n.degraded,
                 stalled: n.stalled,
                 load: n.load,
+                dragging: n.dragging,
+                around: n.around,
             })
         });
         let shaped = self.governor.step(t_s, own, views, self.neighbours_exist);
@@ -271,7 +275,9 @@ impl SupportLogic {
             measured_position_m,
         );
         out.stalled |= self.stall.is_stalled();
+        out.left_behind = self.stall.is_left_behind();
         let stall = StallEvent::between(self.last_output.stalled, out.stalled);
+        let left_behind = out.left_behind && !self.last_output.left_behind;
         self.last_output = out;
         let newly_degraded = if before.is_none() { now } else { None };
         (
@@ -285,8 +291,11 @@ impl SupportLogic {
                     holding: shaped.holding,
                     plan_time_s: Some(shaped.plan_time_s),
                     load: shaped.load,
+                    dragging: shaped.dragging,
+                    yielding: shaped.yielding,
                 },
                 stall,
+                left_behind,
             },
         )
     }

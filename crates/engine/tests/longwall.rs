@@ -271,13 +271,14 @@ fn on_a_slow_coarse_sensor_the_governed_face_still_passes_straight() {
 
 /// Three supports, the middle one under 600 kN more than its 340 kN push can move: the stall
 /// watch declares it once (3 s at full opening without 5 mm of travel), no healthy support is
-/// taken for stalled, and with `on_stall = "stop"` the run ends on that tick, naming it.
+/// taken for stalled, 30 s later it is left behind, and with `on_stall = "stop"` the run ends
+/// on that tick, naming it.
 #[test]
 fn a_ram_that_cannot_move_is_declared_stalled_once_and_can_stop_the_face() {
     let stalled_face = |on_stall| {
         let mut c = presets::longwall();
         c.face.supports = 3;
-        c.timing.duration_s = 80.0;
+        c.timing.duration_s = 110.0;
         c.overrides.push(scenario::config::Override {
             supports: [1, 1],
             extra_resistance_n: Some(6e5),
@@ -301,10 +302,17 @@ fn a_ram_that_cannot_move_is_declared_stalled_once_and_can_stop_the_face() {
     assert!(stalls[0].t_s > 18.5 && stalls[0].t_s < 60.0, "{stalls:?}");
     assert_eq!(on.tick(), on.config().ticks(), "the face went on");
     assert!(on.stopped_at().is_none());
+    let left = &on.faults().left_behind;
+    assert_eq!(left.len(), 1, "{left:?}");
+    assert_eq!(
+        (left[0].support, left[0].tick),
+        (1, stalls[0].tick + 30_000),
+        "left behind 30 s after its stall"
+    );
 
     let stop = stalled_face(control::OnStall::Stop);
-    let at = stop.stopped_at().expect("stopped at the stall");
-    assert_eq!((at.support, at.tick), (1, stalls[0].tick));
+    let at = stop.stopped_at().expect("stopped where it was left behind");
+    assert_eq!((at.support, at.tick), (1, left[0].tick));
     assert_eq!(
         stop.tick(),
         at.tick + 1,

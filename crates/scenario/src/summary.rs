@@ -85,7 +85,12 @@ pub struct Faults {
     /// Stalled supports whose ram moved again (dragged free, or its load gone).
     #[serde(default)]
     pub freed: Vec<Recovered>,
-    /// The run stopped at a stall (`controller.stall_watch.on_stall = "stop"`): that stall.
+    /// Stalled supports not freed within `left_behind_after_s`: the face went around them (or
+    /// stopped at the first, with `on_stall = "stop"`). The force is the chain's on it then.
+    #[serde(default)]
+    pub left_behind: Vec<Stalled>,
+    /// The run stopped where a stalled support was left behind
+    /// (`controller.stall_watch.on_stall = "stop"`): that event.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stopped_at: Option<Stalled>,
 }

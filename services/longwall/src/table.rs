@@ -207,7 +207,7 @@ fn force_line(f: &scenario::metrics::FaceMetrics) -> String {
 pub fn stopped_at_stall(f: &scenario::summary::Faults) -> Option<String> {
     f.stopped_at.map(|st| {
         format!(
-            "the face stopped: support {} stalled at tick {} ({:.1} s) with {} from the pan chain (controller.stall_watch.on_stall = \"stop\")",
+            "the face stopped: support {} stalled and was not freed, left behind at tick {} ({:.1} s) with {} from the pan chain (controller.stall_watch.on_stall = \"stop\")",
             st.support,
             st.tick,
             st.t_s,
@@ -244,8 +244,18 @@ fn stalls_line(f: &scenario::summary::Faults) -> Option<String> {
             count(f.freed.len(), "release")
         )
     };
+    let left: Vec<String> = f
+        .left_behind
+        .iter()
+        .map(|s| format!("{} at {:.1} s", s.support, s.t_s))
+        .collect();
+    let left = if left.is_empty() {
+        String::new()
+    } else {
+        format!("; left behind: {}", left.join(", "))
+    };
     Some(format!(
-        "stalls: {} ({}){freed}",
+        "stalls: {} ({}){freed}{left}",
         count(first.len(), "stalled support"),
         which.join("; ")
     ))
@@ -413,6 +423,17 @@ mod tests {
             Some(
                 "stalls: 2 stalled supports (17 at 206.8 s, 2 times; 3 at 40.0 s); 1 release when dragged or let go"
             )
+        );
+        f.left_behind.push(scenario::summary::Stalled {
+            t_s: 236.8,
+            ..stall
+        });
+        assert!(
+            stalls_line(&f)
+                .expect("a line")
+                .ends_with("; left behind: 17 at 236.8 s"),
+            "{:?}",
+            stalls_line(&f)
         );
         assert_eq!(stopped_at_stall(&f), None);
         f.stopped_at = Some(stall);

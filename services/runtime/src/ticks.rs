@@ -52,7 +52,7 @@ pub fn run<S: Supports<Error = anyhow::Error>>(
     let started = Instant::now();
     // Wall-clock pace: when tick 0 would have started had it been on the clock.
     let mut clock_zero: Option<Instant> = None;
-    let (mut stalls_seen, mut named) = (0, Vec::new());
+    let (mut stalls_seen, mut named, mut left_seen) = (0, Vec::new(), 0);
     while !engine.is_done() && !stop.load(Ordering::Relaxed) {
         let k = engine.tick();
         if let Pace::WallClock { period } = pace
@@ -99,6 +99,17 @@ pub fn run<S: Supports<Error = anyhow::Error>>(
             );
         }
         stalls_seen = engine.faults().stalled.len();
+        for s in &engine.faults().left_behind[left_seen..] {
+            tracing::warn!(
+                support = s.support,
+                tick = s.tick,
+                t_s = s.t_s,
+                chain_force_kn = s.chain_force_n / 1e3,
+                "support {} left behind: not freed within controller.stall_watch.left_behind_after_s of its stall; the face goes around it",
+                s.support
+            );
+        }
+        left_seen = engine.faults().left_behind.len();
     }
     if let Some((last, rows)) = engine.finish()
         && last.is_multiple_of(every)
@@ -111,7 +122,7 @@ pub fn run<S: Supports<Error = anyhow::Error>>(
             support = s.support,
             tick = s.tick,
             chain_force_kn = s.chain_force_n / 1e3,
-            "the face stopped: support {} stalled at tick {} ({:.1} s) with {:.0} kN from the pan chain (controller.stall_watch.on_stall = \"stop\")",
+            "the face stopped: support {} stalled and was not freed, left behind at tick {} ({:.1} s) with {:.0} kN from the pan chain (controller.stall_watch.on_stall = \"stop\")",
             s.support,
             s.tick,
             s.t_s,

@@ -21,6 +21,7 @@
 //! its ram stands (a restart, a sensor's return) catches up with its plan without a bump, then
 //! follows the plan's own time again, exactly.
 
+mod drag;
 mod params;
 
 pub use params::{
@@ -30,6 +31,7 @@ pub use params::{
 use serde::{Deserialize, Serialize};
 
 use crate::trajectory::{Reference, Trajectory};
+use drag::{AROUND_HOLD_AT, AROUND_SLOW_AT, AROUND_SLOW_SHARE, Dragger};
 
 /// What shaping gave this tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -45,6 +47,11 @@ pub struct Shaped {
     pub plan_time_s: f64,
     /// How heavily the chain loads this support's node.
     pub load: PanLoad,
+    /// It drags a stalled neighbour.
+    pub dragging: bool,
+    /// It is held by the bend around a neighbour left behind (or one that yields): its own
+    /// neighbours go around it in turn.
+    pub yielding: bool,
 }
 
 /// How the governor shapes.
@@ -188,28 +195,6 @@ impl Governor {
         self.last_seen
     }
 
-    /// Which neighbours this support drags (docs/control.md, "A ram that cannot move"): with a
-    /// drag limit, one that declares itself stalled, from then on until it is no longer behind
-    /// this support on the plan (dragged level, or freed and caught up), fails or goes unheard.
-    fn update_dragging(&mut self, views: &[Option<NeighbourView>; 2], exists: [bool; 2]) {
-        let p = self.params;
-        let drags = self.geometry.is_some_and(|g| g.drag_limit_n.is_some());
-        for i in 0..2 {
-            let Some(n) = views[i].filter(|_| exists[i] && drags) else {
-                self.dragging[i] = false;
-                continue;
-            };
-            let behind = n.plan_time_s.map_or(0.0, |tau| self.ram_plan_time_s - tau);
-            if n.failed || self.unheard_ticks[i] >= p.stale_ticks {
-                self.dragging[i] = false;
-            } else if n.stalled {
-                self.dragging[i] = true;
-            } else if behind <= p.sync_slow_s {
-                self.dragging[i] = false;
-            }
-        }
-    }
-
     /// min(f_sync, f_bend, f_failed, f_load) over the neighbours that are behind this support on
     /// the plan (`exists` says which there are): its plan-time lead over each, the bend at that
     /// neighbour's node (or its own) that an advance deepens, against the free angle; and 0
@@ -221,16 +206,27 @@ impl Governor {
         geometry: PanGeometry,
         own_bend: Option<f64>,
         own_load_n: f64,
+        plan_speed_mps: f64,
         views: &[Option<NeighbourView>; 2],
         exists: [bool; 2],
-    ) -> f64 {
+    ) -> (f64, bool) {
         let p = &self.params;
         let own_time = self.ram_plan_time_s;
         let mut f = 1.0f64;
+        let mut yielding = false;
+        // Next to one to go around, every bend this support's advance deepens counts, whoever
+        // is ahead on the plan: in the bowl around a support left behind, plan order says
+        // nothing about where the joints are.
+        // Only a face that may load its chain goes around (the load limit guards the bowl);
+        // without one, its supports wait for a support left behind, as for any stall.
+        let goes_around = geometry.drag_limit_n.is_some();
+        let going_around =
+            goes_around && (0..2).any(|i| exists[i] && views[i].is_some_and(|n| n.around));
         for i in 0..2 {
-            let Some(n) = views[i].filter(|_| exists[i]) else {
+            let Some(mut n) = views[i].filter(|_| exists[i]) else {
                 continue;
             };
+            n.around &= goes_around;
             if let Some(limit) = geometry.drag_limit_n {
                 // An advance loads this node further back (f_j falls) and a neighbour's further
                 // forward: the limit binds on a node held back here, on one dragged there.
@@ -244,30 +240,45 @@ impl Governor {
             }
             // A peer that does not publish its plan time counts as level with this support.
             let behind = n.plan_time_s.map_or(0.0, |tau| own_time - tau);
-            if behind < 0.0 {
+            if behind < 0.0 && !going_around {
                 // It is ahead on its plan: it waits for this one, not the other way round.
                 continue;
             }
             if n.failed || self.unheard_ticks[i] >= p.stale_ticks {
-                return 0.0;
+                return (0.0, false);
             }
             // An advance here raises the bend at a neighbour's node and lowers its own. A
             // neighbour dragged sets no plan-time limit and lets its own joint lock; this
-            // support's own joint stays free, so that the drag does not load it as well.
+            // support's own joint stays free, so that the drag does not load it as well. One to
+            // go around sets no plan-time limit either, and both joints stay free.
             let own_deepened = own_bend.map_or(0.0, |b| -b);
-            let deepened = if self.dragging[i] {
+            let at_drag_speed = p.drag_speed_mps / plan_speed_mps.abs().max(f64::MIN_POSITIVE);
+            let deepened = if n.around || (going_around && behind < 0.0) {
+                n.bend_rad.unwrap_or(0.0).max(own_deepened)
+            } else if self.dragging[i] {
+                f = f.min(at_drag_speed);
                 own_deepened
             } else {
                 f = f.min(ramp_down(behind, p.sync_slow_s, p.sync_hold_s));
                 n.bend_rad.unwrap_or(0.0).max(own_deepened)
             };
-            f = f.min(ramp_down(
-                deepened / geometry.free_angle_rad,
-                p.slow_at,
-                p.hold_at,
-            ));
+            let share = deepened / geometry.free_angle_rad;
+            let bend_factor = if going_around {
+                ramp_down(share, AROUND_SLOW_AT, AROUND_HOLD_AT)
+            } else {
+                ramp_down(share, p.slow_at, p.hold_at)
+            };
+            if n.around {
+                // Into the bend around it at the drag's speed, so that the lags do not carry
+                // the joint onto its stop; held there, this support yields in turn.
+                if share > AROUND_SLOW_SHARE {
+                    f = f.min(at_drag_speed);
+                }
+                yielding |= bend_factor < 1.0;
+            }
+            f = f.min(bend_factor);
         }
-        f
+        (f, yielding)
     }
 
     /// One tick at `t_s`: the reference, from the support's own estimated position and what its
@@ -303,6 +314,8 @@ impl Governor {
                 holding: false,
                 plan_time_s: t_s,
                 load,
+                dragging: false,
+                yielding: false,
             };
         }
         let p = self.params;
@@ -315,17 +328,44 @@ impl Governor {
         let ram_time = self.plan_time_s
             - (lead - p.lead_slow_m).max(0.0) / planned.velocity_mps.max(RAM_SPEED_FLOOR_MPS);
         self.ram_plan_time_s = ram_time;
-        self.update_dragging(&views, exists);
+        let dragger = Dragger {
+            drags: self.geometry.is_some_and(|g| g.drag_limit_n.is_some()),
+            ram_plan_time_s: ram_time,
+            sync_slow_s: p.sync_slow_s,
+            stale_ticks: p.stale_ticks,
+            unheard_ticks: self.unheard_ticks,
+        };
+        self.dragging = dragger.update(self.dragging, &views, exists);
         let mut f = ramp_down(lead, p.lead_slow_m, p.lead_hold_m);
         let finishing = self
             .plan
             .final_position_m()
             .is_some_and(|end| (end - own_position_m).abs() < p.finish_m);
+        let mut yielding = false;
         if let Some(g) = self.geometry.filter(|_| !finishing) {
-            f = f.min(self.neighbour_factor(g, own_bend, own_load_n, &views, exists));
+            let (neighbours, yields) = self.neighbour_factor(
+                g,
+                own_bend,
+                own_load_n,
+                planned.velocity_mps,
+                &views,
+                exists,
+            );
+            f = f.min(neighbours);
+            yielding = yields;
         }
         if self.stopped {
             f = 0.0;
+        }
+        let near_a_stall = self.dragging.contains(&true)
+            || self.geometry.is_some_and(|g| g.drag_limit_n.is_some())
+                && (0..2).any(|i| exists[i] && views[i].is_some_and(|n| n.around));
+        if near_a_stall && f < 1.0 && lead < -p.lead_slow_m {
+            // Slowed next to a stall with its ram run past the reference: the reference moves
+            // up to the ram instead of pulling it back, since a ram drawn back against a
+            // neighbour held still bends the joint between them onto its stop.
+            self.plan_time_s = self.plan.time_at_position(own_position_m, t_s);
+            self.delay_s = t_s - self.plan_time_s;
         }
         let delay = self.delay_s;
         // Catching up only while nothing slows it: a boost against a neighbour's hold would
@@ -347,6 +387,8 @@ impl Governor {
             bend_rad: own_bend,
             holding: f < 1.0,
             load,
+            dragging: self.dragging.contains(&true),
+            yielding,
             ..self.shape()
         };
         // Held to a standstill, the ram rests on its oil with the valve centred, as between
@@ -390,6 +432,8 @@ impl Governor {
             holding: false,
             plan_time_s: self.ram_plan_time_s,
             load: PanLoad::Light,
+            dragging: false,
+            yielding: false,
         }
     }
 }
@@ -651,9 +695,9 @@ mod tests {
     }
 
     /// Next to a neighbour stuck behind on its plan, the support waits for it; once that
-    /// neighbour declares itself stalled and the face allows a drag, the support goes on (the
-    /// neighbour's lag and its locked joint no longer hold it), and a load at the limit
-    /// reported by the neighbour holds it again.
+    /// neighbour declares itself stalled and the face allows a drag, the support goes on at the
+    /// drag speed (the neighbour's lag and its locked joint no longer hold it), and a load at
+    /// the limit reported by the neighbour holds it again.
     #[test]
     fn a_stalled_neighbour_is_dragged_within_the_load_limit() {
         let limited = PanGeometry {
@@ -681,9 +725,13 @@ mod tests {
         };
         let (waits, waited_at) = run(limited, false, PanLoad::Light);
         assert!(waits.holding && waited_at < 3.0, "{waits:?} at {waited_at}");
+        // Dragged, it goes on at the drag speed (the plan wants up to 60 mm/s here).
         let (drags, dragged_to) = run(limited, true, PanLoad::Light);
+        let drag_speed = GovernorParams::default().drag_speed_mps;
         assert!(
-            !drags.holding && dragged_to > 11.0,
+            dragged_to > waited_at + 1.0
+                && drags.reference.velocity_mps <= 1.05 * drag_speed
+                && drags.reference.velocity_mps > 0.5 * drag_speed,
             "{drags:?} at {dragged_to}"
         );
         let (no_drag, _) = run(GEOMETRY, true, PanLoad::Light);

@@ -41,6 +41,10 @@ pub struct GovernorParams {
     pub drag_slow_at: f64,
     /// ... and is held from this share on, so that the lags' overshoot stays below the limit.
     pub drag_hold_at: f64,
+    /// A support dragging a neighbour advances at most this fast, m/s: a stalled ram's own
+    /// push falls with its speed (less pressure is left across a valve that passes more flow),
+    /// so the slower the drag, the less of the load the chain must carry.
+    pub drag_speed_mps: f64,
 }
 
 impl Default for GovernorParams {
@@ -62,6 +66,7 @@ impl Default for GovernorParams {
             finish_m: 0.005,
             drag_slow_at: 0.6,
             drag_hold_at: 0.85,
+            drag_speed_mps: 0.003,
         }
     }
 }
@@ -169,6 +174,12 @@ pub struct NeighbourView {
     pub failed: bool,
     /// It has declared its ram stalled: its neighbours may drag it, within the drag limit.
     pub stalled: bool,
+    /// It drags a stalled neighbour of its own: if it stalls as well, the drag has failed
+    /// there, and it is not dragged in turn.
+    pub dragging: bool,
+    /// Go around it: it is left behind (a stall not freed in time), or held by the bend around
+    /// one that is. No plan-time limit, no drag; both joints within the free angle.
+    pub around: bool,
     /// How heavily the chain loads its node.
     pub load: PanLoad,
 }
@@ -184,4 +195,8 @@ pub struct GovernorReport {
     pub plan_time_s: Option<f64>,
     /// How heavily the chain loads its node (from its own and its neighbours' bends).
     pub load: PanLoad,
+    /// It drags a stalled neighbour.
+    pub dragging: bool,
+    /// It is held by the bend around a neighbour left behind: go around it in turn.
+    pub yielding: bool,
 }

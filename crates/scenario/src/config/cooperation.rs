@@ -159,6 +159,17 @@ fn check_governor(g: &GovernorParams) -> Result<(), ConfigError> {
         g.sync_slow_s,
     )?;
     non_negative(&field("finish_m"), g.finish_m)?;
+    positive(&field("drag_slow_at"), g.drag_slow_at)?;
+    if !(g.drag_hold_at.is_finite() && g.drag_hold_at > g.drag_slow_at && g.drag_hold_at <= 1.0) {
+        return Err(invalid(
+            &field("drag_hold_at"),
+            format!(
+                "{}: must lie above drag_slow_at ({}) and at most 1 (the drag limit itself)",
+                g.drag_hold_at, g.drag_slow_at
+            ),
+        ));
+    }
+    positive(&field("drag_speed_mps"), g.drag_speed_mps)?;
     if g.stale_ticks == 0 {
         return Err(invalid(
             &field("stale_ticks"),

@@ -48,6 +48,10 @@ pub(super) fn check_controller(c: &Config) -> Result<(), ConfigError> {
         "controller.stall_watch.min_progress_m",
         stall.min_progress_m,
     )?;
+    positive(
+        "controller.stall_watch.left_behind_after_s",
+        stall.left_behind_after_s,
+    )?;
     c.cooperation.check(c.conveyor.is_some())?;
     Ok(())
 }
@@ -237,6 +241,15 @@ mod tests {
             ..control::StallParams::default()
         });
         assert_eq!(refused(c), "controller.stall_watch.min_progress_m");
+        let mut c = presets::longwall();
+        c.controller.stall_watch = Some(control::StallParams {
+            left_behind_after_s: -1.0,
+            ..control::StallParams::default()
+        });
+        assert_eq!(refused(c), "controller.stall_watch.left_behind_after_s");
+        let mut c = presets::longwall();
+        c.cooperation.governor.drag_hold_at = 0.5;
+        assert_eq!(refused(c), "cooperation.governor.drag_hold_at");
         let stop = "[controller.stall_watch]\non_stall = \"stop\"\n";
         let text = format!("{}\n{stop}", presets::longwall().to_toml());
         let parsed = Config::from_toml(&text).expect("on_stall parses");

@@ -6,9 +6,9 @@ use control::governor::{GovernorReport, PanLoad};
 use control::{ControlOutput, Degradation, Estimate as DomainEstimate, NeighbourEstimate};
 
 use super::layout::{
-    Command, CommandStatus, ESTIMATE_ACTIVE, ESTIMATE_DEGRADED, ESTIMATE_HOLDING,
-    ESTIMATE_LOAD_AT_LIMIT, ESTIMATE_LOAD_HEAVY, ESTIMATE_STALLED, Estimate, Expect, Header,
-    Rejected,
+    Command, CommandStatus, ESTIMATE_ACTIVE, ESTIMATE_DEGRADED, ESTIMATE_DRAGGING,
+    ESTIMATE_HOLDING, ESTIMATE_LEFT_BEHIND, ESTIMATE_LOAD_AT_LIMIT, ESTIMATE_LOAD_HEAVY,
+    ESTIMATE_STALLED, ESTIMATE_YIELDING, Estimate, Expect, Header, Rejected,
 };
 
 /// Why a support is in the safe state, on the wire.
@@ -76,7 +76,10 @@ impl Command {
                 | flag(out.degraded, ESTIMATE_DEGRADED)
                 | flag(report.holding, ESTIMATE_HOLDING)
                 | flag(out.stalled, ESTIMATE_STALLED)
-                | load_flags(report.load),
+                | load_flags(report.load)
+                | flag(report.dragging, ESTIMATE_DRAGGING)
+                | flag(out.left_behind, ESTIMATE_LEFT_BEHIND)
+                | flag(report.yielding, ESTIMATE_YIELDING),
             neighbour_stale: u32::from(neighbour_stale),
         }
     }
@@ -164,6 +167,7 @@ impl Command {
                 saturated: status == CommandStatus::Saturated,
                 degraded: status == CommandStatus::Degraded,
                 stalled: self.flags & ESTIMATE_STALLED != 0,
+                left_behind: self.flags & ESTIMATE_LEFT_BEHIND != 0,
                 reference_m: Some(self.reference_m).filter(|r| r.is_finite()),
             },
             status,
@@ -210,6 +214,8 @@ impl Estimate {
             degraded: self.flags & ESTIMATE_DEGRADED != 0,
             stalled: self.flags & ESTIMATE_STALLED != 0,
             load: load_of(self.flags),
+            dragging: self.flags & ESTIMATE_DRAGGING != 0,
+            around: self.flags & (ESTIMATE_LEFT_BEHIND | ESTIMATE_YIELDING) != 0,
         }
     }
 }

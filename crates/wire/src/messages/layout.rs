@@ -130,7 +130,8 @@ pub struct Estimate {
     /// (NaN: none).
     pub plan_time_s: f64,
     /// [`ESTIMATE_ACTIVE`] | [`ESTIMATE_DEGRADED`] | [`ESTIMATE_HOLDING`] |
-    /// [`ESTIMATE_STALLED`] | [`ESTIMATE_LOAD_HEAVY`] | [`ESTIMATE_LOAD_AT_LIMIT`].
+    /// [`ESTIMATE_STALLED`] | [`ESTIMATE_LOAD_HEAVY`] | [`ESTIMATE_LOAD_AT_LIMIT`] |
+    /// [`ESTIMATE_DRAGGING`] | [`ESTIMATE_LEFT_BEHIND`] | [`ESTIMATE_YIELDING`].
     pub flags: u32,
     pub reserved: u32,
 }
@@ -150,6 +151,14 @@ pub const ESTIMATE_LOAD_HEAVY: u32 = 16;
 /// ... from `drag_hold_at` of it on: neighbours hold (`control::PanLoad::AtLimit`). Both load
 /// bits clear: `Light`. A peer that sets neither is read as light.
 pub const ESTIMATE_LOAD_AT_LIMIT: u32 = 32;
+/// The support's governor drags a stalled neighbour (`control::GovernorReport::dragging`).
+pub const ESTIMATE_DRAGGING: u32 = 64;
+/// The support is stalled and was not freed within `left_behind_after_s`: its neighbours go
+/// around it (`control::ControlOutput::left_behind`).
+pub const ESTIMATE_LEFT_BEHIND: u32 = 128;
+/// The support's governor is held by the bend around a neighbour left behind: its own
+/// neighbours go around it in turn (`control::GovernorReport::yielding`).
+pub const ESTIMATE_YIELDING: u32 = 256;
 
 /// Plant → monitors, once at start and kept for late subscribers: what the face is.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]

@@ -26,6 +26,7 @@ mod tests {
             saturated: true,
             degraded: false,
             stalled: true,
+            left_behind: true,
             reference_m: Some(0.25),
         }
     }
@@ -85,6 +86,8 @@ mod tests {
                 holding: true,
                 plan_time_s: Some(0.004),
                 load: control::governor::PanLoad::Heavy,
+                dragging: true,
+                yielding: true,
             },
         };
         let header = Header::new(2, 7, 99, 5, 0.005);
@@ -99,9 +102,18 @@ mod tests {
         );
         assert_eq!(
             e.flags,
-            ESTIMATE_ACTIVE | ESTIMATE_HOLDING | ESTIMATE_STALLED | ESTIMATE_LOAD_HEAVY
+            ESTIMATE_ACTIVE
+                | ESTIMATE_HOLDING
+                | ESTIMATE_STALLED
+                | ESTIMATE_LOAD_HEAVY
+                | ESTIMATE_DRAGGING
+                | ESTIMATE_LEFT_BEHIND
+                | ESTIMATE_YIELDING
         );
-        assert_eq!(n.load, control::governor::PanLoad::Heavy);
+        assert_eq!(
+            (n.load, n.dragging, n.around),
+            (control::governor::PanLoad::Heavy, true, true)
+        );
         assert_eq!((e.planned_m, e.reference_m), (0.3, 0.25));
         let idle = Command::new(
             Header::new(0, 7, 99, 5, 0.005),

@@ -59,6 +59,8 @@ struct SupportSide {
     degraded: bool,
     /// Its last valid command said its ram was stalled.
     stalled: bool,
+    /// ... and left behind.
+    left_behind: bool,
     /// Real time: the newest valid command held.
     held: Option<wire::DecodedCommand>,
     /// The estimate of its newest valid command: entry j of the next slice hands it to the
@@ -248,7 +250,9 @@ impl WireSupports {
                 let recovered = side.degraded && c.degradation.is_none();
                 side.degraded = c.degradation.is_some();
                 let stall = control::StallEvent::between(side.stalled, c.output.stalled);
+                let left_behind = c.output.left_behind && !side.left_behind;
                 side.stalled = c.output.stalled;
+                side.left_behind = c.output.left_behind;
                 side.live = true;
                 side.last_valid_v = c.output.command_v;
                 (
@@ -258,6 +262,7 @@ impl WireSupports {
                         newly_degraded,
                         recovered,
                         stall,
+                        left_behind,
                         ..StepReport::default()
                     },
                 )

@@ -1,0 +1,56 @@
+//! Which neighbours a governor drags, and how it goes around one left behind: the part of
+//! the cooperation that only a stall sets off (docs/control.md, "Dragging a stalled
+//! neighbour").
+
+use super::params::NeighbourView;
+
+/// Going around a support left behind, the advance slows to the drag speed once the bend it
+/// deepens passes this share of the free angle ...
+pub(super) const AROUND_SLOW_SHARE: f64 = 0.4;
+/// ... slows further from this share, and holds at this one: a bowl of joints held at the free
+/// angle itself ends a few hundredths of a degree past it, every joint locked.
+pub(super) const AROUND_SLOW_AT: f64 = 0.55;
+pub(super) const AROUND_HOLD_AT: f64 = 0.7;
+
+/// What the drag decision needs of the governor that makes it.
+pub(super) struct Dragger {
+    /// The face may load its chain (a drag limit is set).
+    pub drags: bool,
+    /// Where the support's own ram is on its plan, s.
+    pub ram_plan_time_s: f64,
+    pub sync_slow_s: f64,
+    pub stale_ticks: u32,
+    /// Ticks since each neighbour (previous, next) was last heard.
+    pub unheard_ticks: [u32; 2],
+}
+
+impl Dragger {
+    /// Which neighbours this support drags from now on (docs/control.md, "Dragging a stalled
+    /// neighbour"), from which it dragged until now: with a drag limit, one that declares
+    /// itself stalled, from then on until it is no longer behind this support on the plan
+    /// (dragged level, or freed and caught up), fails, goes unheard or is left behind. A
+    /// stalled neighbour that drags one of its own is not taken on: the drag failed there, and
+    /// a chain of drags would load the pans with the pushes of many rams.
+    pub fn update(
+        &self,
+        mut dragging: [bool; 2],
+        views: &[Option<NeighbourView>; 2],
+        exists: [bool; 2],
+    ) -> [bool; 2] {
+        for i in 0..2 {
+            let Some(n) = views[i].filter(|_| exists[i] && self.drags) else {
+                dragging[i] = false;
+                continue;
+            };
+            let behind = n.plan_time_s.map_or(0.0, |tau| self.ram_plan_time_s - tau);
+            if n.failed || n.around || self.unheard_ticks[i] >= self.stale_ticks {
+                dragging[i] = false;
+            } else if n.stalled && !n.dragging {
+                dragging[i] = true;
+            } else if behind <= self.sync_slow_s {
+                dragging[i] = false;
+            }
+        }
+        dragging
+    }
+}
