@@ -20,6 +20,12 @@
 //! Without cooperation the same warp serves one purpose only: a support that takes over where
 //! its ram stands (a restart, a sensor's return) catches up with its plan without a bump, then
 //! follows the plan's own time again, exactly.
+//!
+//! A stall changes two of these rules on a face with a drag limit (`drag`): a stalled neighbour
+//! is dragged (no plan-time limit, its joint may lock, the load on the nodes is limited instead),
+//! and around a neighbour left behind every bend counts, whoever is ahead on the plan, while
+//! no plan-time limit holds: the face bends around it instead of waiting. A face without a
+//! stall steps exactly as before.
 
 mod drag;
 mod params;
@@ -214,11 +220,10 @@ impl Governor {
         let own_time = self.ram_plan_time_s;
         let mut f = 1.0f64;
         let mut yielding = false;
-        // Next to one to go around, every bend this support's advance deepens counts, whoever
-        // is ahead on the plan: in the bowl around a support left behind, plan order says
-        // nothing about where the joints are.
         // Only a face that may load its chain goes around (the load limit guards the bowl);
-        // without one, its supports wait for a support left behind, as for any stall.
+        // without one, its supports wait for a support left behind, as for any stall. Next to
+        // one to go around, every bend this support's advance deepens counts, whoever is ahead
+        // on the plan: in the bowl around it, plan order says nothing about where the joints are.
         let goes_around = geometry.drag_limit_n.is_some();
         let going_around =
             goes_around && (0..2).any(|i| exists[i] && views[i].is_some_and(|n| n.around));
@@ -357,9 +362,12 @@ impl Governor {
         if self.stopped {
             f = 0.0;
         }
+        // Next to a stall: dragging, next to a support that drags, or next to one to go around.
         let near_a_stall = self.dragging.contains(&true)
             || self.geometry.is_some_and(|g| g.drag_limit_n.is_some())
-                && (0..2).any(|i| exists[i] && views[i].is_some_and(|n| n.around));
+                && (0..2).any(|i| {
+                    exists[i] && views[i].is_some_and(|n| n.around || n.dragging || n.stalled)
+                });
         if near_a_stall && f < 1.0 && lead < -p.lead_slow_m {
             // Slowed next to a stall with its ram run past the reference: the reference moves
             // up to the ram instead of pulling it back, since a ram drawn back against a
@@ -740,6 +748,46 @@ mod tests {
         assert!(
             at_limit.holding && stopped_at < 3.0,
             "{at_limit:?} at {stopped_at}"
+        );
+    }
+
+    /// A neighbour left behind far back: without a drag limit the support waits for it (held on
+    /// the plan-time lag); with one it goes around it, advancing until the bend its advance
+    /// deepens reaches the go-around hold (0.7 of the free angle), and then yields.
+    #[test]
+    fn a_neighbour_left_behind_is_gone_around_within_the_free_angle() {
+        let limited = PanGeometry {
+            drag_limit_n: Some(2e5),
+            ..GEOMETRY
+        };
+        let run = |geometry: PanGeometry| {
+            let mut g = Governor::new(GovernorParams::default(), Some(geometry), push(), 1e-3);
+            let mut s = None;
+            for k in 0..15_000 {
+                let t = f64::from(k) * 1e-3;
+                let y = g.plan.sample(g.plan_time_s).position_m;
+                // Stuck at the start; its bend is what this support's lead over it makes.
+                let bend = (y + 0.4) / geometry.pan_length_m;
+                let left = NeighbourView {
+                    around: true,
+                    stalled: true,
+                    bend_rad: Some(bend),
+                    ..on_plan_at(-0.4, 1.0).expect("a view")
+                };
+                s = Some(g.step(t, y, [quiet(y), Some(left)], [true, true]));
+            }
+            let s = s.expect("stepped");
+            (s, g.plan.sample(g.plan_time_s).position_m + 0.4)
+        };
+        let (waits, lead) = run(GEOMETRY);
+        assert!(waits.holding && !waits.yielding, "{waits:?}");
+        assert!(lead < 0.01, "it waits near the start: {lead}");
+        let (around, lead) = run(limited);
+        let bend = lead / GEOMETRY.pan_length_m / GEOMETRY.free_angle_rad;
+        assert!(around.yielding && around.holding, "{around:?}");
+        assert!(
+            bend > AROUND_SLOW_AT && bend < AROUND_HOLD_AT + 0.05,
+            "held within the free angle: {bend}"
         );
     }
 
