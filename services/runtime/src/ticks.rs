@@ -52,7 +52,8 @@ pub fn run<S: Supports<Error = anyhow::Error>>(
     let started = Instant::now();
     // Wall-clock pace: when tick 0 would have started had it been on the clock.
     let mut clock_zero: Option<Instant> = None;
-    let (mut stalls_seen, mut named, mut left_seen) = (0, Vec::new(), 0);
+    let (mut stalls_seen, mut named) = (0, Vec::new());
+    let (mut left_seen, mut left_named) = (0, Vec::new());
     while !engine.is_done() && !stop.load(Ordering::Relaxed) {
         let k = engine.tick();
         if let Pace::WallClock { period } = pace
@@ -100,12 +101,17 @@ pub fn run<S: Supports<Error = anyhow::Error>>(
         }
         stalls_seen = engine.faults().stalled.len();
         for s in &engine.faults().left_behind[left_seen..] {
+            // Once each, as for its stall.
+            if left_named.contains(&s.support) {
+                continue;
+            }
+            left_named.push(s.support);
             tracing::warn!(
                 support = s.support,
                 tick = s.tick,
                 t_s = s.t_s,
                 chain_force_kn = s.chain_force_n / 1e3,
-                "support {} left behind: not freed within controller.stall_watch.left_behind_after_s of its stall; the face goes around it",
+                "support {} left behind: stalled and not freed within controller.stall_watch.left_behind_after_s (with conveyor.drag_share_of_rating its neighbours go around it, without it they wait)",
                 s.support
             );
         }
