@@ -85,10 +85,8 @@ pub struct StallWatch {
     ticks_without_progress: u64,
     /// Where it stalled, m, while it stays stalled.
     stalled_at_m: Option<f64>,
-    #[serde(default)]
     left_behind_ticks: u64,
     /// Ticks it has been stalled since its stall (reset when freed).
-    #[serde(default)]
     ticks_stalled: u64,
 }
 

@@ -183,16 +183,14 @@ impl Engine {
         }
         for (j, report) in self.out.reports.iter().enumerate() {
             note_into(&mut self.faults, tick, j, *report);
+            let event = scenario::summary::Stalled {
+                support: j,
+                tick,
+                t_s,
+                chain_force_n: self.recorder.last_coupling_force_n(j),
+            };
             match report.stall {
-                Some(StallEvent::Stalled) => {
-                    let stall = scenario::summary::Stalled {
-                        support: j,
-                        tick,
-                        t_s,
-                        chain_force_n: self.recorder.last_coupling_force_n(j),
-                    };
-                    self.faults.stalled.push(stall);
-                }
+                Some(StallEvent::Stalled) => self.faults.stalled.push(event),
                 Some(StallEvent::Freed) => self
                     .faults
                     .freed
@@ -200,17 +198,11 @@ impl Engine {
                 None => {}
             }
             if report.left_behind {
-                let left = scenario::summary::Stalled {
-                    support: j,
-                    tick,
-                    t_s,
-                    chain_force_n: self.recorder.last_coupling_force_n(j),
-                };
-                self.faults.left_behind.push(left);
+                self.faults.left_behind.push(event);
                 if self.config.controller.stall_params().on_stall == OnStall::Stop
                     && self.faults.stopped_at.is_none()
                 {
-                    self.faults.stopped_at = Some(left);
+                    self.faults.stopped_at = Some(event);
                 }
             }
         }

@@ -52,8 +52,7 @@ pub fn run<S: Supports<Error = anyhow::Error>>(
     let started = Instant::now();
     // Wall-clock pace: when tick 0 would have started had it been on the clock.
     let mut clock_zero: Option<Instant> = None;
-    let (mut stalls_seen, mut named) = (0, Vec::new());
-    let (mut left_seen, mut left_named) = (0, Vec::new());
+    let (mut stall_alarm, mut left_alarm) = (Alarm::default(), Alarm::default());
     while !engine.is_done() && !stop.load(Ordering::Relaxed) {
         let k = engine.tick();
         if let Pace::WallClock { period } = pace
@@ -83,39 +82,14 @@ pub fn run<S: Supports<Error = anyhow::Error>>(
             Ok(())
         })?;
         tick_us.push(tick_started.elapsed().as_secs_f64() * 1e6);
-        for s in &engine.faults().stalled[stalls_seen..] {
-            // Each support once: a ram the chain drags free and that sticks again is the
-            // same alarm.
-            if named.contains(&s.support) {
-                continue;
-            }
-            named.push(s.support);
-            tracing::warn!(
-                support = s.support,
-                tick = s.tick,
-                t_s = s.t_s,
-                chain_force_kn = s.chain_force_n / 1e3,
-                "support {} stalled: no progress at full opening",
-                s.support
-            );
-        }
-        stalls_seen = engine.faults().stalled.len();
-        for s in &engine.faults().left_behind[left_seen..] {
-            // Once each, as for its stall.
-            if left_named.contains(&s.support) {
-                continue;
-            }
-            left_named.push(s.support);
-            tracing::warn!(
-                support = s.support,
-                tick = s.tick,
-                t_s = s.t_s,
-                chain_force_kn = s.chain_force_n / 1e3,
-                "support {} left behind: stalled and not freed within controller.stall_watch.left_behind_after_s (with conveyor.drag_share_of_rating its neighbours go around it, without it they wait)",
-                s.support
-            );
-        }
-        left_seen = engine.faults().left_behind.len();
+        stall_alarm.name_new(
+            &engine.faults().stalled,
+            "stalled: no progress at full opening",
+        );
+        left_alarm.name_new(
+            &engine.faults().left_behind,
+            "left behind: stalled and not freed within controller.stall_watch.left_behind_after_s (with conveyor.drag_share_of_rating its neighbours go around it, without it they wait)",
+        );
     }
     if let Some((last, rows)) = engine.finish()
         && last.is_multiple_of(every)
@@ -165,5 +139,35 @@ impl<S: Supports<Error = engine::EngineError>> Supports for InProcess<S> {
         meanwhile()?;
         self.0.exchange(input, out, &mut || Ok(()))?;
         Ok(())
+    }
+}
+
+/// One kind of stall alarm on the terminal: each support named once, at its first event (a ram
+/// the chain drags free and that sticks again is the same alarm, counted again in the summary
+/// but not named again).
+#[derive(Default)]
+struct Alarm {
+    seen: usize,
+    named: Vec<usize>,
+}
+
+impl Alarm {
+    /// A `WARN` for each support among `events` past those already seen that was not named.
+    fn name_new(&mut self, events: &[scenario::summary::Stalled], what: &str) {
+        for s in &events[self.seen..] {
+            if self.named.contains(&s.support) {
+                continue;
+            }
+            self.named.push(s.support);
+            tracing::warn!(
+                support = s.support,
+                tick = s.tick,
+                t_s = s.t_s,
+                chain_force_kn = s.chain_force_n / 1e3,
+                "support {} {what}",
+                s.support
+            );
+        }
+        self.seen = events.len();
     }
 }

@@ -227,16 +227,18 @@ impl Governor {
         let goes_around = geometry.drag_limit_n.is_some();
         let going_around =
             goes_around && (0..2).any(|i| exists[i] && views[i].is_some_and(|n| n.around));
+        if let Some(limit) = geometry.drag_limit_n {
+            // An advance loads this node further back (f_j falls) and a neighbour's further
+            // forward: the limit binds on a node held back here, on one dragged there (below).
+            let held_back = (-own_load_n).max(0.0);
+            f = f.min(ramp_down(held_back / limit, p.drag_slow_at, p.drag_hold_at));
+        }
         for i in 0..2 {
             let Some(mut n) = views[i].filter(|_| exists[i]) else {
                 continue;
             };
             n.around &= goes_around;
-            if let Some(limit) = geometry.drag_limit_n {
-                // An advance loads this node further back (f_j falls) and a neighbour's further
-                // forward: the limit binds on a node held back here, on one dragged there.
-                let held_back = (-own_load_n).max(0.0);
-                f = f.min(ramp_down(held_back / limit, p.drag_slow_at, p.drag_hold_at));
+            if geometry.drag_limit_n.is_some() {
                 f = f.min(match n.load {
                     PanLoad::Light => 1.0,
                     PanLoad::Heavy => 0.5,

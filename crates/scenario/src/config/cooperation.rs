@@ -118,15 +118,13 @@ impl CooperationConfig {
 fn check_governor(g: &GovernorParams) -> Result<(), ConfigError> {
     let field = |name: &str| format!("cooperation.governor.{name}");
     positive(&field("slow_at"), g.slow_at)?;
-    if !(g.hold_at.is_finite() && g.hold_at > g.slow_at && g.hold_at <= 1.0) {
-        return Err(invalid(
-            &field("hold_at"),
-            format!(
-                "{}: must lie above slow_at ({}) and at most 1 (the free angle itself)",
-                g.hold_at, g.slow_at
-            ),
-        ));
-    }
+    share_hold(
+        &field("hold_at"),
+        g.hold_at,
+        "slow_at",
+        g.slow_at,
+        "the free angle",
+    )?;
     positive(&field("lead_slow_m"), g.lead_slow_m)?;
     hold_above_slow(
         &field("lead_hold_m"),
@@ -160,15 +158,13 @@ fn check_governor(g: &GovernorParams) -> Result<(), ConfigError> {
     )?;
     non_negative(&field("finish_m"), g.finish_m)?;
     positive(&field("drag_slow_at"), g.drag_slow_at)?;
-    if !(g.drag_hold_at.is_finite() && g.drag_hold_at > g.drag_slow_at && g.drag_hold_at <= 1.0) {
-        return Err(invalid(
-            &field("drag_hold_at"),
-            format!(
-                "{}: must lie above drag_slow_at ({}) and at most 1 (the drag limit itself)",
-                g.drag_hold_at, g.drag_slow_at
-            ),
-        ));
-    }
+    share_hold(
+        &field("drag_hold_at"),
+        g.drag_hold_at,
+        "drag_slow_at",
+        g.drag_slow_at,
+        "the drag limit",
+    )?;
     positive(&field("drag_speed_mps"), g.drag_speed_mps)?;
     if g.stale_ticks == 0 {
         return Err(invalid(
@@ -177,6 +173,25 @@ fn check_governor(g: &GovernorParams) -> Result<(), ConfigError> {
         ));
     }
     Ok(())
+}
+
+/// A hold threshold given as a share of `whole` must lie above the slowing share it ends and
+/// at most at the whole itself.
+fn share_hold(
+    field: &str,
+    hold: f64,
+    slow_name: &str,
+    slow: f64,
+    whole: &str,
+) -> Result<(), ConfigError> {
+    if hold.is_finite() && hold > slow && hold <= 1.0 {
+        Ok(())
+    } else {
+        Err(invalid(
+            field,
+            format!("{hold}: must lie above {slow_name} ({slow}) and at most 1 ({whole} itself)"),
+        ))
+    }
 }
 
 /// A hold threshold must lie above the slowing threshold it ends.
