@@ -129,7 +129,7 @@ def cell(s):
     return '%.1f mm, %.0f kN, %.0f s, %.0f s, %s, %d' % (
         f['straightness_final_mm'], f['max_connector_force_n'] / 1e3, f['joint_stop_s'],
         f.get('time_above_rated_s') or 0.0, '%.0f s' % p if p is not None else 'no pass',
-        f.get('stall_count', 0))
+        f.get('short_of_target_count', f.get('stall_count', 0)))
 
 def setting(path, value):
     """A change of one dotted key of the config."""

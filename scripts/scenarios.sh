@@ -97,7 +97,7 @@ write stalled-ram <<'EOF'
 # connectors carry the difference), with the governor the neighbours hold for it. The run goes
 # to its end either way; after 3 s at full opening without 5 mm of progress the support
 # declares itself stalled (`controller.stall_watch`): the terminal names it once, and
-# `faults.stalled` in summary.json lists it; `face.stalls` names the supports that never reached
+# `faults.stalled` in summary.json lists it; `face.short_of_target` names the supports that never reached
 # their target. Not freed within 30 s it is left behind (`faults.left_behind`, named once). Set
 # `controller.stall_watch.on_stall = "stop"` to stop the face there instead (exit status 3, the
 # support, the tick and the chain's load in the error), or `conveyor.drag_share_of_rating` to

@@ -10,6 +10,7 @@ pub mod input;
 pub mod metrics;
 pub mod presets;
 pub mod summary;
+pub mod sweep;
 pub mod trace;
 
 pub use config::{Config, ConfigError, ControllerKind, StartKind, TuningName, ValidConfig};

@@ -8,7 +8,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use runtime::plant::Mode;
 use scenario::config::{ControllerKind, CooperationMode, Schedule, StartKind, TuningName};
-use scenario::{InputTable, ValidConfig, presets};
+use scenario::{Config, InputTable, ValidConfig, presets};
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum ControllerArg {
@@ -51,6 +51,20 @@ pub struct ScenarioArgs {
     /// Preset to start from (`longwall preset NAME` prints it) [default: face]
     #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(presets::NAMES))]
     pub preset: Option<String>,
+    #[command(flatten)]
+    pub flags: ScenarioFlags,
+    /// Open-loop command table, CSV `t_s,u0_v[,u1_v,...]` (with --controller open-loop).
+    #[arg(long)]
+    pub input: Option<PathBuf>,
+    /// Print the config these options make (validated, as TOML) and exit without running.
+    #[arg(long)]
+    pub print_config: bool,
+}
+
+/// The flags that adjust a config, whatever it came from (`sim`, `run`, `host`, and every point
+/// of a `sweep`).
+#[derive(Debug, Clone, Default, Args)]
+pub struct ScenarioFlags {
     /// The controller of every support; with the governor, its lead band follows (NNOC 2/6 mm,
     /// PI 5/15 mm) [default: the config's; nnoc in every preset]
     #[arg(long, value_enum)]
@@ -82,9 +96,6 @@ pub struct ScenarioArgs {
     /// Shorthand for --cooperation none.
     #[arg(long, conflicts_with = "cooperation")]
     pub no_cooperation: bool,
-    /// Open-loop command table, CSV `t_s,u0_v[,u1_v,...]` (with --controller open-loop).
-    #[arg(long)]
-    pub input: Option<PathBuf>,
     /// Record every K-th tick in trace.csv [default: the config's]
     #[arg(long, allow_negative_numbers = true)]
     pub record_every: Option<u64>,
@@ -94,9 +105,6 @@ pub struct ScenarioArgs {
     /// support ID's estimates never reaches ID+1).
     #[arg(long, value_name = "SPEC")]
     pub fault: Vec<String>,
-    /// Print the config these options make (validated, as TOML) and exit without running.
-    #[arg(long)]
-    pub print_config: bool,
 }
 
 /// Where a run goes and what it prints.
@@ -180,7 +188,16 @@ pub struct HostArgs {
 
 /// The config a command runs: file or preset, then flags, then validation.
 pub fn resolve_config(args: &ScenarioArgs) -> Result<ValidConfig> {
-    let mut config = match (&args.config, &args.preset) {
+    let config = apply_flags(base_config(args)?, &args.flags)?;
+    if args.input.is_some() && config.controller.kind != ControllerKind::OpenLoop {
+        bail!("--input is an open-loop command table; add --controller open-loop");
+    }
+    Ok(config.validate()?)
+}
+
+/// The config file or the preset the options name, as written.
+fn base_config(args: &ScenarioArgs) -> Result<Config> {
+    Ok(match (&args.config, &args.preset) {
         (Some(path), preset) => {
             let c = runtime::config::read(path)?;
             if let Some(p) = preset
@@ -195,14 +212,23 @@ pub fn resolve_config(args: &ScenarioArgs) -> Result<ValidConfig> {
         }
         (None, preset) => {
             let name = preset.as_deref().unwrap_or(presets::DEFAULT);
-            presets::by_name(name).with_context(|| {
-                format!(
-                    "unknown preset `{name}`; known presets: {}",
-                    presets::NAMES.join(", ")
-                )
-            })?
+            preset_config(name)?
         }
-    };
+    })
+}
+
+/// A preset by name, or an error that lists the presets.
+pub fn preset_config(name: &str) -> Result<Config> {
+    presets::by_name(name).with_context(|| {
+        format!(
+            "unknown preset `{name}`; known presets: {}",
+            presets::NAMES.join(", ")
+        )
+    })
+}
+
+/// The flags on top of a config (not yet validated).
+pub fn apply_flags(mut config: Config, args: &ScenarioFlags) -> Result<Config> {
     if let Some(c) = args.controller {
         config.set_controller(match c {
             ControllerArg::Nnoc => ControllerKind::Nnoc,
@@ -258,10 +284,7 @@ pub fn resolve_config(args: &ScenarioArgs) -> Result<ValidConfig> {
             .faults
             .push(scenario::config::FaultSpec::parse(spec)?);
     }
-    if args.input.is_some() && config.controller.kind != ControllerKind::OpenLoop {
-        bail!("--input is an open-loop command table; add --controller open-loop");
-    }
-    Ok(config.validate()?)
+    Ok(config)
 }
 
 /// The open-loop command table of `--input`, checked against the config.

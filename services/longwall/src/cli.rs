@@ -27,6 +27,9 @@ pub enum Command {
     Sim(SimArgs),
     /// Run a scenario distributed: a plant process and one process per support over iceoryx2.
     Run(RunArgs),
+    /// Run every point of a sweep (a base config and `[vary]`, or a CSV of points) on a pool of
+    /// threads, each into its own run directory; then sweep.csv and report.html.
+    Sweep(crate::sweep::SweepArgs),
     /// Join a face across hosts as one of its `[[hosts]]`: this host's agent and supports.
     Host(HostArgs),
     /// Benchmarks of the runtime.
@@ -59,6 +62,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Sim(args) => crate::sim::run(&args),
         Command::Run(args) => crate::run::run(&args),
+        Command::Sweep(args) => crate::sweep::run(&args),
         Command::Host(args) => crate::run::host(&args),
         Command::Bench(command) => crate::tools::bench::run(&command),
         Command::Report { dirs } => crate::tools::report::run(&dirs),

@@ -2,11 +2,16 @@
 
 use std::process::ExitCode;
 
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
 use anyhow::Result;
 use engine::{Engine, LocalSupports};
+use runtime::progress::Progress;
 use runtime::rundir::{self, TraceWriter};
 use runtime::ticks::{self, InProcess, Pace};
 use scenario::summary::{Faults, Runtime};
+use scenario::{InputTable, Summary, ValidConfig};
 
 use crate::args::SimArgs;
 use crate::progress::Bar;
@@ -21,40 +26,12 @@ pub fn run(args: &SimArgs) -> Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     }
     let input = crate::args::read_input(&args.scenario, &config)?;
-    let mut supports = InProcess(LocalSupports::new(&config, input)?);
-    let mut engine = Engine::external(config.clone())?;
     // Ctrl-C from here on stops at the next tick and still writes the run directory.
     let stop = runtime::signals::stop_flag();
     let label = format!("{}-{}", config.preset, config.controller_label());
     let dir = rundir::prepare(args.output.out.as_deref(), &label, args.output.force)?;
-    rundir::write_text(&dir, "config.toml", &config.to_toml())?;
-    tracing::info!(preset = %config.preset, controller = config.controller_label(), supports = config.face.supports, ticks = config.ticks(), dir = %dir.display(), "sim starting");
-    let mut trace = TraceWriter::create(&dir)?;
     let mut bar = Bar::new(config.timing.duration_s, args.output.quiet);
-    let outcome = ticks::run(
-        &mut engine,
-        &mut supports,
-        &mut trace,
-        Pace::AsFast,
-        &stop,
-        &mut bar,
-    )?;
-    let runtime = Runtime::measured(
-        outcome.wall_s,
-        engine.tick(),
-        config.timing.dt_control_s,
-        config.face.supports,
-    );
-    let summary = rundir::summary(
-        &config,
-        &engine,
-        "engine",
-        outcome.complete,
-        trace.finish()?,
-        runtime,
-        Faults::default(),
-    );
-    rundir::write_summary(&dir, &summary)?;
+    let summary = simulate(&config, input, &dir, &stop, &mut bar)?;
     if !args.output.quiet {
         print!("{}", crate::table::result_table(&summary));
         println!("run directory: {}", dir.display());
@@ -63,14 +40,55 @@ pub fn run(args: &SimArgs) -> Result<ExitCode> {
         eprintln!("{message}; {} is marked incomplete", dir.display());
         return Ok(ExitCode::from(STOPPED_AT_STALL));
     }
-    if !outcome.complete {
+    if !summary.complete {
         eprintln!(
             "run interrupted after {} of {} ticks; {} is marked incomplete",
-            engine.tick(),
+            summary.ticks,
             config.ticks(),
             dir.display()
         );
         return Ok(ExitCode::from(130));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// One run of the engine into `dir` (prepared): config.toml, trace.csv, summary.json. `stop`
+/// ends it at the next tick, the run marked incomplete.
+pub fn simulate(
+    config: &ValidConfig,
+    input: Option<InputTable>,
+    dir: &Path,
+    stop: &AtomicBool,
+    progress: &mut dyn Progress,
+) -> Result<Summary> {
+    let mut supports = InProcess(LocalSupports::new(config, input)?);
+    let mut engine = Engine::external(config.clone())?;
+    rundir::write_text(dir, "config.toml", &config.to_toml())?;
+    tracing::info!(preset = %config.preset, controller = config.controller_label(), supports = config.face.supports, ticks = config.ticks(), dir = %dir.display(), "sim starting");
+    let mut trace = TraceWriter::create(dir)?;
+    let outcome = ticks::run(
+        &mut engine,
+        &mut supports,
+        &mut trace,
+        Pace::AsFast,
+        stop,
+        progress,
+    )?;
+    let runtime = Runtime::measured(
+        outcome.wall_s,
+        engine.tick(),
+        config.timing.dt_control_s,
+        config.face.supports,
+    );
+    let summary = rundir::summary(
+        config,
+        &engine,
+        "engine",
+        outcome.complete,
+        trace.finish()?,
+        runtime,
+        Faults::default(),
+    );
+    rundir::write_summary(dir, &summary)?;
+    Ok(summary)
 }

@@ -177,12 +177,12 @@ fn force_line(f: &scenario::metrics::FaceMetrics) -> String {
     if let Some(t) = f.time_above_drag_share_s {
         rated.push_str(&format!(", {t:.1} s above the drag share"));
     }
-    let stalled = match f.stalls.as_slice() {
+    let short = match f.short_of_target.as_slice() {
         [] => "none".to_owned(),
         ids => {
             let shown: Vec<String> = ids.iter().take(6).map(usize::to_string).collect();
             let more = if ids.len() > 6 { ", ..." } else { "" };
-            format!("{} ({}{more})", f.stall_count, shown.join(", "))
+            format!("{} ({}{more})", f.short_of_target_count, shown.join(", "))
         }
     };
     let errors = f.final_error_mm.iter().flatten();
@@ -197,7 +197,7 @@ fn force_line(f: &scenario::metrics::FaceMetrics) -> String {
         String::new()
     };
     format!(
-        "force: largest {}, p99 {}, {rated}; stalled {stalled}{final_error}",
+        "force: largest {}, p99 {}, {rated}; short of target {short}{final_error}",
         newtons(f.max_connector_force_n),
         newtons(f.connector_force_p99_n)
     )
@@ -342,15 +342,15 @@ mod tests {
         };
         assert_eq!(
             force_line(&f),
-            "force: largest 2.345 MN, p99 812.4 kN, no rating; stalled none; final error -0.40 .. +0.20 mm"
+            "force: largest 2.345 MN, p99 812.4 kN, no rating; short of target none; final error -0.40 .. +0.20 mm"
         );
         f.time_above_rated_s = Some(12.34);
-        f.stalls = (10..18).collect();
-        f.stall_count = 8;
+        f.short_of_target = (10..18).collect();
+        f.short_of_target_count = 8;
         f.final_error_mm.clear();
         assert_eq!(
             force_line(&f),
-            "force: largest 2.345 MN, p99 812.4 kN, 12.3 s above rating; stalled 8 (10, 11, 12, 13, 14, 15, ...)"
+            "force: largest 2.345 MN, p99 812.4 kN, 12.3 s above rating; short of target 8 (10, 11, 12, 13, 14, 15, ...)"
         );
     }
 

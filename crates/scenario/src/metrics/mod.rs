@@ -120,11 +120,12 @@ pub struct FaceMetrics {
     /// The supports that never reached their target: |y_j − (its plan's end)| beyond
     /// [`PASS_TOLERANCE_M`] at the end of the run, in support order (a plan without an end, the
     /// sine, has no target). A run stopped before a support's push was due lists it too.
-    #[serde(default)]
-    pub stalls: Vec<usize>,
-    /// `stalls.len()`.
-    #[serde(default)]
-    pub stall_count: usize,
+    /// (Not the stall watch's stalls: those are `faults.stalled`.)
+    #[serde(default, alias = "stalls")]
+    pub short_of_target: Vec<usize>,
+    /// `short_of_target.len()`.
+    #[serde(default, alias = "stall_count")]
+    pub short_of_target_count: usize,
     /// Per support j, y_j − (its plan's end) at the end of the run, mm: positive beyond the
     /// target, negative short of it; null for a plan without an end (the sine).
     #[serde(default)]
@@ -365,8 +366,8 @@ impl Metrics {
             .drag_share_load_n
             .map(|_| self.connectors.ticks_above_share as f64 * plan.dt_s);
         face.final_error_mm = final_errors_mm(plan, final_positions_m);
-        face.stalls = stalls(plan, final_positions_m);
-        face.stall_count = face.stalls.len();
+        face.short_of_target = short_of_target(plan, final_positions_m);
+        face.short_of_target_count = face.short_of_target.len();
         face.pass_time_s = pass_time_s(plan, final_positions_m, self.last_outside_s);
         face
     }
@@ -383,7 +384,7 @@ fn final_errors_mm(plan: &FacePlan, final_positions_m: &[f64]) -> Vec<Option<f64
 
 /// The supports whose final position is beyond the pass tolerance of their plan's end, in
 /// order (the test `pass_time_s` makes, in metres, so the two agree at the edge).
-fn stalls(plan: &FacePlan, final_positions_m: &[f64]) -> Vec<usize> {
+fn short_of_target(plan: &FacePlan, final_positions_m: &[f64]) -> Vec<usize> {
     plan.trajectories
         .iter()
         .zip(final_positions_m)

@@ -124,7 +124,10 @@ fn face_metrics_score_the_pass_the_bends_and_the_end() {
     );
     let f = stuck.face(&[0.1, 0.1, 0.07]);
     assert_eq!(f.pass_time_s, None);
-    assert_eq!((f.stalls.clone(), f.stall_count), (vec![2], 1));
+    assert_eq!(
+        (f.short_of_target.clone(), f.short_of_target_count),
+        (vec![2], 1)
+    );
     assert!((f.straightness_final_mm - 30.0).abs() < 1e-9);
     assert!((f.straightness_final_rms_mm - 14.142135623730951).abs() < 1e-6);
 }
@@ -175,7 +178,10 @@ fn stalls_final_errors_and_connector_force() {
         "beyond the end is positive: {errors:?}"
     );
     // Beyond either way counts; 0.5 mm is within the 1 mm tolerance.
-    assert_eq!((f.stalls.clone(), f.stall_count), (vec![0, 2], 2));
+    assert_eq!(
+        (f.short_of_target.clone(), f.short_of_target_count),
+        (vec![0, 2], 2)
+    );
     assert_eq!(f.max_connector_force_n, 3e6);
     assert_eq!(f.max_coupling_force_n, f.max_connector_force_n);
     // Tick peaks 0, 0, 3, 3 MN: the nearest-rank p99 of four is the largest.
@@ -201,5 +207,5 @@ fn stalls_final_errors_and_connector_force() {
     let f = sine.face(&[0.3]);
     assert_eq!(f.time_above_rated_s, None);
     assert_eq!(f.time_above_drag_share_s, None);
-    assert_eq!((f.final_error_mm, f.stalls), (vec![None], vec![]));
+    assert_eq!((f.final_error_mm, f.short_of_target), (vec![None], vec![]));
 }

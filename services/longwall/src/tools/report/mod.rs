@@ -2,13 +2,15 @@
 //! into the (first) run directory: the Table-2 style error table, tracking and error plots,
 //! the observer's estimates against the truth, for faces support × time heatmaps (module
 //! `face`), and the faults timeline. With several directories: one table, the errors overlaid,
-//! and the faces' joint angles and coupling forces side by side on one scale. No scripts, no
-//! network.
+//! and the faces' joint angles and coupling forces side by side on one scale. A sweep's
+//! directory (one with sweep.csv) gets the sweep's report instead (module `sweep`). No scripts,
+//! no network.
 
 mod charts;
 mod face;
 mod load;
 mod page;
+pub mod sweep;
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -228,6 +230,14 @@ fn faults(page: &mut Page, run: &Run) {
 pub fn run(dirs: &[PathBuf]) -> Result<ExitCode> {
     if dirs.is_empty() {
         bail!("give at least one run directory");
+    }
+    if let [dir] = dirs
+        && dir.join("sweep.csv").exists()
+        && !dir.join("summary.json").exists()
+    {
+        sweep::write(dir)?;
+        println!("{}: report.html (the sweep's)", dir.display());
+        return Ok(ExitCode::SUCCESS);
     }
     let runs = dirs.iter().map(|d| load(d)).collect::<Result<Vec<_>>>()?;
     if let Some(r) = runs.iter().find(|r| r.rows.iter().any(Vec::is_empty)) {
