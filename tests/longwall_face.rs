@@ -49,6 +49,46 @@ fn a_longwall_face_of_40_run_equals_sim_over_five_pushes() {
 }
 
 #[test]
+fn a_longwall_face_of_40_with_its_rams_at_rest_held_run_equals_sim() {
+    // The economy: rams at rest held by the plant, idle supports asleep in their own processes,
+    // both decided from what `sim` decides them from.
+    let sim = assert_run_equals_sim(
+        "lw40hold",
+        &[
+            "--preset",
+            "longwall",
+            "--supports",
+            "40",
+            "--duration",
+            "50",
+            "--record-every",
+            "20",
+            "--economy",
+            "hold",
+        ],
+    );
+    // The pushes under way moved on (a push lasts about 190 s); the supports the shearer has
+    // not reached were held and stayed.
+    let from_end = |j: usize| {
+        sim["face"]["final_error_mm"][j]
+            .as_f64()
+            .expect("final error")
+    };
+    for j in [0, 1, 2] {
+        assert!(
+            from_end(j) > -795.0,
+            "support {j} pushes: {} mm",
+            from_end(j)
+        );
+    }
+    assert!(
+        from_end(20) < -799.9,
+        "support 20 waits: {} mm",
+        from_end(20)
+    );
+}
+
+#[test]
 fn the_installed_face_of_40_run_equals_sim_with_its_interlocks_over_the_wire() {
     // The practice starts support j 10 shields behind the shearer, at 110 s + j·10.5 s: by
     // 130 s supports 0 and 1 push, each held by its interlock on the next.

@@ -1,10 +1,11 @@
 //! One lockstep tick of the in-process engine (measure, N controllers, face integration,
 //! metrics, trace rows), per support-tick: the `face` preset at N = 10, 100, 500, and the
-//! full-scale `longwall` preset at N = 150 with every part switched on.
+//! full-scale `longwall` preset at N = 150 with every part switched on, and with 20 of its 150
+//! supports moving, with the economies and without.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use engine::Engine;
-use scenario::config::Override;
+use scenario::config::{Override, RestMode, Schedule};
 use scenario::presets;
 
 fn engine_tick(c: &mut Criterion) {
@@ -91,5 +92,37 @@ fn longwall_tick(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, engine_tick, longwall_tick);
+/// A full-scale face tick with 20 of 150 supports moving: the `longwall` preset with the
+/// shearer at 40 m/min (the snake, 35 m of face, still spans 20 supports, and forms within a
+/// minute), warmed up for 60 s, with the economies (`hold`) and without them (`off`) in the
+/// same run.
+fn longwall_snake(c: &mut Criterion) {
+    let mut group = c.benchmark_group("engine_tick_longwall_snake_20_of_150");
+    group.sample_size(20);
+    for (label, rest) in [("hold", RestMode::Hold), ("off", RestMode::Off)] {
+        let mut config = presets::longwall();
+        config.timing.duration_s = 1e5;
+        if let Schedule::Shearer {
+            shearer_speed_m_per_min,
+            ..
+        } = &mut config.schedule
+        {
+            *shearer_speed_m_per_min = 40.0;
+        }
+        config.economy.rest = rest;
+        let mut engine = Engine::new(config.validate().expect("valid"), None).expect("engine");
+        while engine.tick() < 60_000 {
+            engine.step().expect("step");
+        }
+        group.throughput(Throughput::Elements(150));
+        group.bench_function(label, |b| {
+            b.iter(|| {
+                engine.step().expect("step");
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, engine_tick, longwall_tick, longwall_snake);
 criterion_main!(benches);

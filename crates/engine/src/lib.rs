@@ -15,6 +15,7 @@ pub mod checkpoint;
 mod error;
 mod local;
 mod recorder;
+mod sleep;
 pub mod support;
 mod supports;
 
@@ -75,6 +76,10 @@ impl Engine {
             config.timing.substeps,
         )?
         .with_parts(config.plant_parts())?;
+        let face = match config.economy.rest_params() {
+            Some(rest) => face.with_rest(rest)?,
+            None => face,
+        };
         Ok(Self {
             sensor_rngs: (0..n).map(|j| config.sensor_rng(j)).collect(),
             sensors: (0..n)
@@ -219,7 +224,9 @@ impl Engine {
     }
 
     /// Step 1: every support's measurement for tick k (the noise stream is drawn whatever the
-    /// injected sensor faults do with the reading).
+    /// injected sensor faults do with the reading). A ram the face held at rest over the last
+    /// step reads as it did (economy `rest = "hold"`: it has not moved; no new noise is drawn),
+    /// unless its sensor has a fault to inject.
     fn measure(&mut self, t_s: f64) {
         let tick = self.tick;
         for (j, (((m, s), rng), sensor)) in self
@@ -230,6 +237,9 @@ impl Engine {
             .zip(&mut self.sensors)
             .enumerate()
         {
+            if tick > 0 && self.sensor_faults[j].is_none() && self.face.is_held(j) {
+                continue;
+            }
             *m = sensor.read(tick, s.position_m, rng);
             match self.sensor_faults[j] {
                 // A reed welded shut: beyond it the rod reads the reed's position.

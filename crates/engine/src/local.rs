@@ -47,6 +47,14 @@ impl LocalSupports {
         Ok(Self { drivers })
     }
 
+    /// How many supports are asleep between pushes (economy `rest = "hold"`).
+    pub fn asleep(&self) -> usize {
+        match &self.drivers {
+            Drivers::Controllers { logic, .. } => logic.iter().filter(|l| l.is_asleep()).count(),
+            Drivers::OpenLoop(_) => 0,
+        }
+    }
+
     /// Step the controllers in this order (a permutation of 0..N); an open-loop run ignores it.
     pub fn set_order(&mut self, new_order: Vec<usize>) -> Result<(), EngineError> {
         let Drivers::Controllers { order, .. } = &mut self.drivers else {

@@ -86,7 +86,7 @@ impl Recorder {
     pub(crate) fn record(&mut self, face: &Face, config: &ValidConfig) -> Option<&[TraceRow]> {
         let k = self.pending.take()?;
         let t = config.tick_time_s(k);
-        face.observe_state(&self.snapshot, &self.commands, t, &mut self.observations);
+        face.observe_recorded(&self.snapshot, &self.commands, t, &mut self.observations);
         for (j, row) in self.rows.iter_mut().enumerate() {
             let s = self.snapshot.cylinders[j];
             let o = &self.observations[j];

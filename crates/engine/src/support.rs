@@ -13,6 +13,8 @@ use hydraulics::Rng;
 use scenario::ValidConfig;
 use scenario::config::{ControllerKind, CooperationMode, ShearerPlan};
 
+use crate::sleep::{Asleep, SleepRule, WAKE_BAND_M};
+
 /// Build support j's controller from the config (shared with the support process).
 pub fn build_controller(config: &ValidConfig, support: usize) -> Option<AnyController> {
     let dt = config.timing.dt_control_s;
@@ -139,6 +141,26 @@ pub struct SupportLogic {
     resume_blend_ticks: u32,
     stall: StallWatch,
     last_output: ControlOutput,
+    /// When it may sleep between pushes (None: it never does).
+    sleep: Option<SleepRule>,
+    asleep: Option<Asleep>,
+    /// The bend its governor estimated last, rad: what it publishes while asleep.
+    last_bend: Option<f64>,
+}
+
+/// Support j's sleep between pushes, where the economy holds rams at rest: a metering controller
+/// (today's practice keeps its own state machine awake) on a link without injected losses.
+fn sleep_rule(config: &ValidConfig, support: usize) -> Option<SleepRule> {
+    config.economy.rest_params()?;
+    let metering = matches!(
+        config.controller.kind,
+        ControllerKind::Nnoc | ControllerKind::Pi
+    );
+    (metering && config.link_loss(support) == 0.0).then(|| SleepRule {
+        band_m: WAKE_BAND_M,
+        dt_s: config.timing.dt_control_s,
+        bend_limit_rad: config.conveyor.map(|c| 0.5 * c.joint_limit_rad()),
+    })
 }
 
 impl SupportLogic {
@@ -169,7 +191,15 @@ impl SupportLogic {
             resume_blend_ticks: config.runtime.resume_blend_ticks,
             stall: StallWatch::new(config.controller.stall_params(), config.timing.dt_control_s),
             last_output: ControlOutput::default(),
+            sleep: sleep_rule(config, support),
+            asleep: None,
+            last_bend: None,
         }
+    }
+
+    /// Asleep between pushes (economy `rest = "hold"`).
+    pub fn is_asleep(&self) -> bool {
+        self.asleep.is_some()
     }
 
     pub fn controller(&self) -> &AnyController {
@@ -212,6 +242,11 @@ impl SupportLogic {
         measured_position_m: f64,
         mut neighbours: [Option<NeighbourEstimate>; 2],
     ) -> (ControlOutput, StepReport) {
+        if let Some(rule) = self.sleep
+            && let Some(asleep) = self.sleep_or_wake(rule, t_s, measured_position_m, &neighbours)
+        {
+            return asleep;
+        }
         // One draw per tick whatever arrives, so the link's losses depend on the tick alone.
         if self.link_loss > 0.0 && self.link_rng.uniform_open() < self.link_loss {
             neighbours[0] = None;
@@ -257,6 +292,7 @@ impl SupportLogic {
             })
         });
         let shaped = self.governor.step(t_s, own, views, self.neighbours_exist);
+        self.last_bend = shaped.bend_rad;
         let mut out = match now {
             Some(_) => ControlOutput::degraded(self.last_output.estimate),
             None => self.controller.step(&ControlInput {
@@ -296,6 +332,70 @@ impl SupportLogic {
                 },
                 stall,
                 left_behind,
+            },
+        )
+    }
+
+    /// Asleep this tick: what it publishes, held. Falls asleep where nothing is left to do at
+    /// its plan; wakes (taking over as after a restart, from the centred valve) once something
+    /// is, and then steps as usual this very tick.
+    fn sleep_or_wake(
+        &mut self,
+        rule: SleepRule,
+        t_s: f64,
+        measured_m: f64,
+        neighbours: &[Option<NeighbourEstimate>; 2],
+    ) -> Option<(ControlOutput, StepReport)> {
+        let plan = self.governor.plan();
+        let quiet = measured_m.is_finite()
+            && SleepRule::idle(&self.last_output)
+            && self.watch.degraded().is_none()
+            && !self.stall.is_stalled()
+            && !plan.is_active(t_s)
+            && !plan.is_active(t_s + rule.dt_s)
+            && rule.bent_little(self.last_bend)
+            && rule.neighbours_quiet(t_s, neighbours, self.neighbours_exist);
+        match self.asleep {
+            Some(a) if quiet && a.holds(&rule, measured_m) => return Some(self.asleep_step(t_s)),
+            Some(_) => {
+                self.asleep = None;
+                let reference = self.governor.plan().sample(t_s);
+                self.controller.resume(&Takeover {
+                    reference,
+                    measured_position_m: measured_m,
+                    last_command_v: 0.0,
+                    blend_ticks: 0,
+                });
+            }
+            None if quiet
+                && (measured_m - plan.sample(t_s).position_m).abs() < rule.band_m
+                && self.governor.settle_for_sleep() =>
+            {
+                self.asleep = Some(Asleep {
+                    anchor_m: measured_m,
+                });
+                return Some(self.asleep_step(t_s));
+            }
+            None => {}
+        }
+        None
+    }
+
+    /// A tick asleep: the idle output as it stood, and its governor at full progress on its
+    /// own plan's time.
+    fn asleep_step(&self, t_s: f64) -> (ControlOutput, StepReport) {
+        (
+            self.last_output,
+            StepReport {
+                governor: GovernorReport {
+                    bend_rad: self.last_bend,
+                    holding: false,
+                    plan_time_s: Some(t_s),
+                    load: control::governor::PanLoad::Light,
+                    dragging: false,
+                    yielding: false,
+                },
+                ..StepReport::default()
             },
         )
     }

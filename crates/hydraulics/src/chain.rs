@@ -126,23 +126,72 @@ impl ChainParams {
         if n < 3 {
             return;
         }
-        let free = self.joint_limit_rad();
-        let inv_l = 1.0 / self.pan_length_m;
+        let (free, inv_l) = (self.joint_limit_rad(), 1.0 / self.pan_length_m);
         for j in 1..n - 1 {
-            let y = around(states, j, |s| s.position_m);
-            // |θ| ≤ |s_a − s_b| (atan is 1-Lipschitz): most joints end here.
-            if ((y[2] - y[1]) - (y[1] - y[0])).abs() * inv_l < free {
-                continue;
-            }
-            let v = around(states, j, |s| s.velocity_mps);
-            let joint = self.joint(y, v);
-            let m = self.moment(joint.theta, joint.theta_rate, free);
-            if m != 0.0 {
-                let (ga, gb) = (m * joint.c_a * inv_l, m * joint.c_b * inv_l);
-                forces[j - 1] += gb;
-                forces[j] -= ga + gb;
-                forces[j + 1] += ga;
-            }
+            self.add_joint(states, j, free, inv_l, forces);
+        }
+    }
+
+    /// f_c of the nodes in `nodes` (ascending) into `forces`, from every node's position and
+    /// speed: the joints at i−1, i, i+1 of each, in ascending order, so that each of these
+    /// nodes gets exactly the sum [`Self::forces`] gives it. Other entries of `forces` are
+    /// left with partial sums.
+    #[inline]
+    pub fn forces_at(&self, states: &[CylinderState], nodes: &[usize], forces: &mut [f64]) {
+        let n = states.len();
+        if nodes.len() == n {
+            return self.forces(states, forces);
+        }
+        if n < 3 {
+            nodes.iter().for_each(|&i| forces[i] = 0.0);
+            return;
+        }
+        let joints = || {
+            let mut last = 0;
+            nodes.iter().flat_map(move |&i| {
+                let from = (i.max(2) - 1).max(last + 1);
+                let to = (i + 1).min(n - 2);
+                if to >= from {
+                    last = to;
+                }
+                from..=to
+            })
+        };
+        for j in joints() {
+            forces[j - 1] = 0.0;
+            forces[j] = 0.0;
+            forces[j + 1] = 0.0;
+        }
+        let (free, inv_l) = (self.joint_limit_rad(), 1.0 / self.pan_length_m);
+        for j in joints() {
+            self.add_joint(states, j, free, inv_l, forces);
+        }
+    }
+
+    /// The forces of joint j (1 ≤ j ≤ n−2) added to its three nodes (`free`: θ_f, rad;
+    /// `inv_l`: 1/L).
+    #[inline]
+    fn add_joint(
+        &self,
+        states: &[CylinderState],
+        j: usize,
+        free: f64,
+        inv_l: f64,
+        forces: &mut [f64],
+    ) {
+        let y = around(states, j, |s| s.position_m);
+        // |θ| ≤ |s_a − s_b| (atan is 1-Lipschitz): most joints end here.
+        if ((y[2] - y[1]) - (y[1] - y[0])).abs() * inv_l < free {
+            return;
+        }
+        let v = around(states, j, |s| s.velocity_mps);
+        let joint = self.joint(y, v);
+        let m = self.moment(joint.theta, joint.theta_rate, free);
+        if m != 0.0 {
+            let (ga, gb) = (m * joint.c_a * inv_l, m * joint.c_b * inv_l);
+            forces[j - 1] += gb;
+            forces[j] -= ga + gb;
+            forces[j + 1] += ga;
         }
     }
 
@@ -162,6 +211,10 @@ impl ChainParams {
         let inv_l = 1.0 / self.pan_length_m;
         for j in 1..n - 1 {
             let y = around(states, j, |s| s.position_m);
+            // A joint that cannot be engaged has no moment and no rate (as in `forces`).
+            if ((y[2] - y[1]) - (y[1] - y[0])).abs() * inv_l < free {
+                continue;
+            }
             let v = around(states, j, |s| s.velocity_mps);
             let a = around(accelerations_mps2, j, |a| *a);
             let jt = self.joint(y, v);

@@ -11,6 +11,7 @@ use crate::chain::ChainParams;
 use crate::coupling::CouplingParams;
 use crate::cylinder::{CylinderLoad, CylinderParams, CylinderRates, CylinderState};
 use crate::disturbance::{CylinderDisturbance, Phasor};
+use crate::rest::{RestParams, RestWatch};
 use crate::stage::{self, AuxRates, Model};
 pub use crate::state::{AuxState, CylinderObservation, FaceState, PlantParts, Supply};
 use crate::valve::OnOffPilot;
@@ -31,6 +32,10 @@ pub enum FaceError {
     BadTimeStep { dt_control_s: f64, substeps: u32 },
     #[error("a face has either the dead-zone coupling or the pan chain, not both")]
     TwoCouplings,
+    #[error(
+        "rams at rest can be held only on a full-scale face (a valve as built, push resistance, a pan chain or a supply)"
+    )]
+    RestOnPaperFace,
 }
 
 /// The face's cylinders and everything needed to advance them.
@@ -42,6 +47,10 @@ pub struct Face {
     dt_control_s: f64,
     substeps: u32,
     scratch: Scratch,
+    /// Which rams are held at rest (None: every ram is integrated).
+    pub(crate) rest: Option<RestWatch>,
+    /// 0..n: the cylinders a step integrates without `rest`.
+    every: Vec<usize>,
 }
 
 #[derive(Debug, Clone, Default)]
@@ -121,7 +130,29 @@ impl Face {
             dt_control_s,
             substeps,
             scratch,
+            rest: None,
+            every: (0..n).collect(),
         })
+    }
+
+    /// Hold rams at rest instead of integrating them (module `rest`: an approximation). Only
+    /// on a full-scale face; call after [`Self::with_parts`].
+    pub fn with_rest(mut self, params: RestParams) -> Result<Self, FaceError> {
+        if !self.model.full_scale {
+            return Err(FaceError::RestOnPaperFace);
+        }
+        self.rest = Some(RestWatch::new(params, self.len(), self.dt_control_s));
+        Ok(self)
+    }
+
+    /// The cylinders the last step integrated (all of them without rest holding).
+    pub fn awake(&self) -> &[usize] {
+        self.rest.as_ref().map_or(&self.every, RestWatch::awake)
+    }
+
+    /// Cylinder i was held at rest over the last step.
+    pub fn is_held(&self, i: usize) -> bool {
+        self.rest.as_ref().is_some_and(|r| r.is_frozen(i))
     }
 
     /// Switch on the parts of a full-scale face. The spools start centred, the bristles
@@ -198,6 +229,11 @@ impl Face {
             }
         }
         self.state = state;
+        // Rest is decided afresh from the new state: every ram is integrated until it has been
+        // at rest for the dwell again.
+        if let Some(r) = &mut self.rest {
+            *r = RestWatch::new(r.params(), n, self.dt_control_s);
+        }
         Ok(())
     }
 
@@ -219,15 +255,13 @@ impl Face {
         }
         let h = self.dt_control_s / f64::from(self.substeps);
         let half = 0.5 * h;
-        for (phasors, d) in self.scratch.phasors.iter_mut().zip(&self.disturbances) {
-            d.force_n.restart(&mut phasors[0], t_k_s);
-            d.cap_uncertainty_pa_s.restart(&mut phasors[1], t_k_s);
-            d.rod_uncertainty_pa_s.restart(&mut phasors[2], t_k_s);
-        }
         let Self {
             model,
+            disturbances,
             state,
             scratch,
+            rest,
+            every,
             ..
         } = self;
         let Scratch {
@@ -240,38 +274,59 @@ impl Face {
             joint_forces,
             spool_targets,
         } = scratch;
-        let [k1, k2, k3, k4] = k;
-        let [a1, a2, a3, a4] = k_aux;
-        let on_off = !state.pilots.is_empty();
         for (pilot, &u) in state.pilots.iter_mut().zip(commands_v) {
             pilot.command(&model.parts.valve, u, t_k_s);
         }
+        let awake: &[usize] = match rest {
+            Some(r) => {
+                r.update(
+                    &model.parts.valve,
+                    model.parts.chain.as_ref(),
+                    commands_v,
+                    state,
+                    stage,
+                );
+                r.awake()
+            }
+            None => every,
+        };
+        for &i in awake {
+            let (p, d) = (&mut phasors[i], &disturbances[i]);
+            d.force_n.restart(&mut p[0], t_k_s);
+            d.cap_uncertainty_pa_s.restart(&mut p[1], t_k_s);
+            d.rod_uncertainty_pa_s.restart(&mut p[2], t_k_s);
+        }
+        let [k1, k2, k3, k4] = k;
+        let [a1, a2, a3, a4] = k_aux;
+        let on_off = !state.pilots.is_empty();
         for substep in 0..self.substeps {
             // On/off valves: the spools are driven by their switched main stages, not by the
             // commands; a switch falls on a substep's start.
             let commands_v: &[f64] = if on_off {
                 let t_s = t_k_s + f64::from(substep) * h;
-                for (target, pilot) in spool_targets.iter_mut().zip(&mut state.pilots) {
+                for &i in awake {
+                    let pilot = &mut state.pilots[i];
                     pilot.advance(t_s);
-                    *target = pilot.target_v();
+                    spool_targets[i] = pilot.target_v();
                 }
                 spool_targets
             } else {
                 commands_v
             };
-            stage::sample_loads(phasors, loads);
-            k_supply[0] = model.rates(state, commands_v, loads, joint_forces, k1, a1);
-            stage::advance_phasors(phasors);
-            stage::sample_loads(phasors, loads);
-            stage::euler_into(stage, state, k1, a1, k_supply[0], half);
-            k_supply[1] = model.rates(stage, commands_v, loads, joint_forces, k2, a2);
-            stage::euler_into(stage, state, k2, a2, k_supply[1], half);
-            k_supply[2] = model.rates(stage, commands_v, loads, joint_forces, k3, a3);
-            stage::advance_phasors(phasors);
-            stage::sample_loads(phasors, loads);
-            stage::euler_into(stage, state, k3, a3, k_supply[2], h);
-            k_supply[3] = model.rates(stage, commands_v, loads, joint_forces, k4, a4);
-            for (i, s) in state.cylinders.iter_mut().enumerate() {
+            stage::sample_loads(awake, phasors, loads);
+            k_supply[0] = model.rates(awake, state, commands_v, loads, joint_forces, k1, a1);
+            stage::advance_phasors(awake, phasors);
+            stage::sample_loads(awake, phasors, loads);
+            stage::euler_into(awake, stage, state, k1, a1, k_supply[0], half);
+            k_supply[1] = model.rates(awake, stage, commands_v, loads, joint_forces, k2, a2);
+            stage::euler_into(awake, stage, state, k2, a2, k_supply[1], half);
+            k_supply[2] = model.rates(awake, stage, commands_v, loads, joint_forces, k3, a3);
+            stage::advance_phasors(awake, phasors);
+            stage::sample_loads(awake, phasors, loads);
+            stage::euler_into(awake, stage, state, k3, a3, k_supply[2], h);
+            k_supply[3] = model.rates(awake, stage, commands_v, loads, joint_forces, k4, a4);
+            for &i in awake {
+                let s = &mut state.cylinders[i];
                 let w = |f: fn(&CylinderRates) -> f64| {
                     (f(&k1[i]) + 2.0 * f(&k2[i]) + 2.0 * f(&k3[i]) + f(&k4[i])) * (h / 6.0)
                 };
@@ -282,18 +337,21 @@ impl Face {
                 model.params[i].enforce_limits(s);
             }
             // Empty (no work) on a face of the paper's cylinders.
-            for (i, x) in state.aux.iter_mut().enumerate() {
-                let w = |f: fn(&AuxRates) -> f64| {
-                    (f(&a1[i]) + 2.0 * f(&a2[i]) + 2.0 * f(&a3[i]) + f(&a4[i])) * (h / 6.0)
-                };
-                x.spool_v += w(|r| r.spool_v_s);
-                x.spool_rate_v_s += w(|r| r.spool_accel_v_s2);
-                x.bristle_m += w(|r| r.bristle_mps);
-                model.parts.valve.settle_spool(
-                    commands_v[i],
-                    &mut x.spool_v,
-                    &mut x.spool_rate_v_s,
-                );
+            if !state.aux.is_empty() {
+                for &i in awake {
+                    let x = &mut state.aux[i];
+                    let w = |f: fn(&AuxRates) -> f64| {
+                        (f(&a1[i]) + 2.0 * f(&a2[i]) + 2.0 * f(&a3[i]) + f(&a4[i])) * (h / 6.0)
+                    };
+                    x.spool_v += w(|r| r.spool_v_s);
+                    x.spool_rate_v_s += w(|r| r.spool_accel_v_s2);
+                    x.bristle_m += w(|r| r.bristle_mps);
+                    model.parts.valve.settle_spool(
+                        commands_v[i],
+                        &mut x.spool_v,
+                        &mut x.spool_rate_v_s,
+                    );
+                }
             }
             if model.parts.supply.is_some() {
                 state.supply_pa +=

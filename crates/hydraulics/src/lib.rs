@@ -15,10 +15,13 @@ pub mod face;
 pub mod noise;
 mod observe;
 pub mod resistance;
+pub mod rest;
 pub mod sensor;
 mod stage;
 pub mod state;
 pub mod supply;
+#[cfg(test)]
+mod test_faces;
 pub mod valve;
 
 pub use chain::ChainParams;
@@ -28,6 +31,7 @@ pub use disturbance::{CylinderDisturbance, Waveform};
 pub use face::{AuxState, Face, FaceError, FaceState, PlantParts, Supply};
 pub use noise::{Rng, SensorModel};
 pub use resistance::{HardSpot, PanResistance, ResistanceParams};
+pub use rest::RestParams;
 pub use sensor::SampledSensor;
 pub use supply::SupplyParams;
 pub use valve::{OnOffPilot, SpoolOrder, ValveKind, ValveParams};

@@ -112,7 +112,9 @@ impl Face {
         let mut forces = vec![0.0; n];
         let mut rates = vec![CylinderRates::default(); n];
         let mut aux_rates = vec![AuxRates::default(); n];
+        let all: Vec<usize> = (0..n).collect();
         model.rates(
+            &all,
             state,
             commands,
             loads,
@@ -162,5 +164,113 @@ impl Face {
                 joint_angle_rad: bends[i],
             }
         }));
+    }
+
+    /// [`Self::observe_state`] on a face that holds rams at rest, reusing `out` from the tick
+    /// before (the plant records every tick): exactly `observe_state` for every ram the last
+    /// step integrated; a held ram's acceleration, jerk and coupling force are 0 (it stands,
+    /// its joints are free), and its bend is kept while it and both neighbours have been held
+    /// since the tick before (their positions have not changed), computed otherwise.
+    pub fn observe_recorded(
+        &self,
+        state: &FaceState,
+        commands_v: &[f64],
+        t_s: f64,
+        out: &mut Vec<CylinderObservation>,
+    ) {
+        let n = self.len();
+        let Some(rest) = self.rest.as_ref().filter(|_| self.model.full_scale) else {
+            return self.observe_state(state, commands_v, t_s, out);
+        };
+        if out.len() != n || state.cylinders.len() != n || commands_v.len() != n {
+            return self.observe_state(state, commands_v, t_s, out);
+        }
+        let model = &self.model;
+        let awake = rest.awake();
+        let states = &state.cylinders;
+        let mut loads = vec![CylinderLoad::default(); n];
+        let mut commands = vec![0.0; n];
+        for &i in awake {
+            let d = &self.disturbances[i];
+            loads[i] = CylinderLoad {
+                force_n: d.force_n.value(t_s),
+                cap_uncertainty_pa_s: d.cap_uncertainty_pa_s.value(t_s),
+                rod_uncertainty_pa_s: d.rod_uncertainty_pa_s.value(t_s),
+            };
+            commands[i] = state.spool_target_v(i, commands_v[i]);
+        }
+        let mut forces = vec![0.0; n];
+        let mut rates = vec![CylinderRates::default(); n];
+        let mut aux_rates = vec![AuxRates::default(); n];
+        model.rates(
+            awake,
+            state,
+            &commands,
+            &loads,
+            &mut forces,
+            &mut rates,
+            &mut aux_rates,
+        );
+        let mut accelerations = vec![0.0; n];
+        for &i in awake {
+            accelerations[i] = rates[i].acceleration_mps2;
+        }
+        let mut coupling_rates = vec![0.0; n];
+        if let Some(chain) = &model.parts.chain {
+            chain.force_rates(states, &accelerations, &mut coupling_rates);
+        }
+        let steady = |i: usize| rest.is_held_steady(i);
+        for i in 0..n {
+            if !rest.is_frozen(i) {
+                continue;
+            }
+            let keep = (i.saturating_sub(1)..=(i + 1).min(n - 1)).all(steady);
+            out[i] = CylinderObservation {
+                acceleration_mps2: 0.0,
+                jerk_mps3: 0.0,
+                coupling_force_n: 0.0,
+                joint_angle_rad: match &model.parts.chain {
+                    Some(_) if keep => out[i].joint_angle_rad,
+                    Some(chain) if i > 0 && i + 1 < n => chain.bend_rad(
+                        states[i - 1].position_m,
+                        states[i].position_m,
+                        states[i + 1].position_m,
+                    ),
+                    _ => 0.0,
+                },
+            };
+        }
+        for &i in awake {
+            let p = &model.params[i];
+            let (r, s) = (&rates[i], &states[i]);
+            let mut force_rate = self.disturbances[i].force_n.rate(t_s) - coupling_rates[i];
+            if let Some(res) = model.parts.resistance.get(i) {
+                force_rate -= res.force_rate_n_s(
+                    s.velocity_mps,
+                    r.acceleration_mps2,
+                    s.position_m,
+                    state.aux[i].bristle_m,
+                );
+            }
+            let jerk = (p.piston_area_m2 * r.cap_pressure_pa_s
+                - p.annulus_area_m2 * r.rod_pressure_pa_s
+                - p.viscous_friction_n_s_per_m * r.acceleration_mps2
+                + force_rate)
+                / p.mass_kg;
+            let bend = match &model.parts.chain {
+                Some(chain) if i > 0 && i + 1 < n => chain.bend_rad(
+                    states[i - 1].position_m,
+                    states[i].position_m,
+                    states[i + 1].position_m,
+                ),
+                _ => 0.0,
+            };
+            out[i] = CylinderObservation {
+                acceleration_mps2: r.acceleration_mps2,
+                jerk_mps3: jerk,
+                coupling_force_n: forces[i],
+                joint_angle_rad: bend,
+            };
+        }
     }
 }

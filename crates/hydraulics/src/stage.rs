@@ -66,10 +66,14 @@ impl Model {
 
     /// Rates of every state at `state`; returns Ṗ_f of the supply (0 without one).
     /// `node_forces[i]` receives f_c of cylinder i on the full-scale path, the joint force
-    /// between i and i−1 on the paper's.
+    /// between i and i−1 on the paper's. On the full-scale path only the cylinders in `awake`
+    /// (ascending) get rates, and the supply only their demand (a ram held at rest meters
+    /// none); the paper's path computes every cylinder.
     #[inline]
+    #[allow(clippy::too_many_arguments)]
     pub fn rates(
         &self,
+        awake: &[usize],
         state: &FaceState,
         commands_v: &[f64],
         loads: &[CylinderLoad],
@@ -78,7 +82,7 @@ impl Model {
         out_aux: &mut [AuxRates],
     ) -> f64 {
         if self.full_scale {
-            self.full_scale_rates(state, commands_v, loads, node_forces, out, out_aux)
+            self.full_scale_rates(awake, state, commands_v, loads, node_forces, out, out_aux)
         } else {
             paper_rates(
                 &self.params,
@@ -114,8 +118,10 @@ impl Model {
         }
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn full_scale_rates(
         &self,
+        awake: &[usize],
         state: &FaceState,
         commands_v: &[f64],
         loads: &[CylinderLoad],
@@ -124,11 +130,14 @@ impl Model {
         out_aux: &mut [AuxRates],
     ) -> f64 {
         let states = &state.cylinders;
-        self.coupling_forces(states, node_forces);
+        match &self.parts.chain {
+            Some(chain) => chain.forces_at(states, awake, node_forces),
+            None => self.coupling_forces(states, node_forces),
+        }
         let valve = &self.parts.valve;
         let supply = self.parts.supply.as_ref();
         let mut demand = 0.0;
-        for i in 0..states.len() {
+        for &i in awake {
             let p = &self.params[i];
             let s = &states[i];
             let x = &state.aux[i];
@@ -247,9 +256,10 @@ pub(crate) fn paper_rates(
 }
 
 #[inline]
-pub(crate) fn sample_loads(phasors: &[[Phasor; 3]], loads: &mut [CylinderLoad]) {
-    for (l, p) in loads.iter_mut().zip(phasors) {
-        *l = CylinderLoad {
+pub(crate) fn sample_loads(awake: &[usize], phasors: &[[Phasor; 3]], loads: &mut [CylinderLoad]) {
+    for &i in awake {
+        let p = &phasors[i];
+        loads[i] = CylinderLoad {
             force_n: p[0].value(),
             cap_uncertainty_pa_s: p[1].value(),
             rod_uncertainty_pa_s: p[2].value(),
@@ -258,15 +268,16 @@ pub(crate) fn sample_loads(phasors: &[[Phasor; 3]], loads: &mut [CylinderLoad]) 
 }
 
 #[inline]
-pub(crate) fn advance_phasors(phasors: &mut [[Phasor; 3]]) {
-    for p in phasors.iter_mut().flatten() {
-        p.advance();
+pub(crate) fn advance_phasors(awake: &[usize], phasors: &mut [[Phasor; 3]]) {
+    for &i in awake {
+        phasors[i].iter_mut().for_each(Phasor::advance);
     }
 }
 
-/// out = base + h·rates, for every state the face has.
+/// out = base + h·rates, for the states of the cylinders in `awake` (and the supply).
 #[inline]
 pub(crate) fn euler_into(
+    awake: &[usize],
     out: &mut FaceState,
     base: &FaceState,
     rates: &[CylinderRates],
@@ -274,20 +285,24 @@ pub(crate) fn euler_into(
     supply_rate: f64,
     h: f64,
 ) {
-    for ((o, b), r) in out.cylinders.iter_mut().zip(&base.cylinders).zip(rates) {
-        *o = CylinderState {
+    for &i in awake {
+        let (b, r) = (&base.cylinders[i], &rates[i]);
+        out.cylinders[i] = CylinderState {
             position_m: b.position_m + h * r.velocity_mps,
             velocity_mps: b.velocity_mps + h * r.acceleration_mps2,
             cap_pressure_pa: b.cap_pressure_pa + h * r.cap_pressure_pa_s,
             rod_pressure_pa: b.rod_pressure_pa + h * r.rod_pressure_pa_s,
         };
     }
-    for ((o, b), r) in out.aux.iter_mut().zip(&base.aux).zip(aux_rates) {
-        *o = AuxState {
-            spool_v: b.spool_v + h * r.spool_v_s,
-            spool_rate_v_s: b.spool_rate_v_s + h * r.spool_accel_v_s2,
-            bristle_m: b.bristle_m + h * r.bristle_mps,
-        };
+    if !base.aux.is_empty() {
+        for &i in awake {
+            let (b, r) = (&base.aux[i], &aux_rates[i]);
+            out.aux[i] = AuxState {
+                spool_v: b.spool_v + h * r.spool_v_s,
+                spool_rate_v_s: b.spool_rate_v_s + h * r.spool_accel_v_s2,
+                bristle_m: b.bristle_m + h * r.bristle_mps,
+            };
+        }
     }
     out.supply_pa = base.supply_pa + h * supply_rate;
 }

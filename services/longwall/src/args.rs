@@ -7,7 +7,9 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use runtime::plant::Mode;
-use scenario::config::{ControllerKind, CooperationMode, Schedule, StartKind, TuningName};
+use scenario::config::{
+    ControllerKind, CooperationMode, RestMode, Schedule, StartKind, TuningName,
+};
 use scenario::{Config, InputTable, ValidConfig, presets};
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -34,6 +36,14 @@ pub enum CooperationArg {
     Paper,
     /// The reference governor: hold while a connector nears its stop or a neighbour fails.
     Governor,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum EconomyArg {
+    /// Every ram and every controller stepped every tick.
+    Off,
+    /// Rams at rest behind closed valves held, idle supports asleep (an approximation).
+    Hold,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -96,6 +106,10 @@ pub struct ScenarioFlags {
     /// Shorthand for --cooperation none.
     #[arg(long, conflicts_with = "cooperation")]
     pub no_cooperation: bool,
+    /// What a step may leave out (`economy.rest`) [default: the config's; hold on the
+    /// full-scale presets, off on the paper's]
+    #[arg(long, value_enum)]
+    pub economy: Option<EconomyArg>,
     /// Record every K-th tick in trace.csv [default: the config's]
     #[arg(long, allow_negative_numbers = true)]
     pub record_every: Option<u64>,
@@ -274,6 +288,12 @@ pub fn apply_flags(mut config: Config, args: &ScenarioFlags) -> Result<Config> {
             CooperationArg::None => CooperationMode::None,
             CooperationArg::Paper => CooperationMode::Paper,
             CooperationArg::Governor => CooperationMode::Governor,
+        };
+    }
+    if let Some(e) = args.economy {
+        config.economy.rest = match e {
+            EconomyArg::Off => RestMode::Off,
+            EconomyArg::Hold => RestMode::Hold,
         };
     }
     if let Some(k) = args.record_every {

@@ -32,44 +32,14 @@ mod params;
 
 pub use params::{
     GovernorParams, GovernorReport, LEAD_BAND_RESOLUTIONS, NeighbourView, PanGeometry, PanLoad,
+    Shaped,
 };
+use params::{Warp, ramp_down};
 
 use serde::{Deserialize, Serialize};
 
 use crate::trajectory::{Reference, Trajectory};
 use drag::{AROUND_HOLD_AT, AROUND_SLOW_AT, AROUND_SLOW_SHARE, Dragger};
-
-/// What shaping gave this tick.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Shaped {
-    pub reference: Reference,
-    /// True while the (shaped) push runs.
-    pub active: bool,
-    /// The bend at this support's node from its own and its neighbours' estimates, rad.
-    pub bend_rad: Option<f64>,
-    /// The progress target is below the plan's: slowing or holding.
-    pub holding: bool,
-    /// The plan time τ the reference stands at, s.
-    pub plan_time_s: f64,
-    /// How heavily the chain loads this support's node.
-    pub load: PanLoad,
-    /// It drags a stalled neighbour.
-    pub dragging: bool,
-    /// It is held by the bend around a neighbour left behind (or one that yields): its own
-    /// neighbours go around it in turn.
-    pub yielding: bool,
-}
-
-/// How the governor shapes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-enum Warp {
-    /// The plan at its own time, exactly (no cooperation, nothing to catch up).
-    Off,
-    /// Warped, catching up after a takeover; back to `Off` once caught up.
-    CatchingUp,
-    /// Warped, cooperating: bends, leads and neighbours' failures slow the plan.
-    Cooperating,
-}
 
 /// The governor's state: the warped plan time and the progress-rate lags.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -109,14 +79,6 @@ const RAM_SPEED_FLOOR_MPS: f64 = 2e-3;
 /// Below this progress rate, with nothing asking for more, a held support rests (idle).
 const RESTING_PROGRESS: f64 = 1e-3;
 
-/// 1 below `from`, 0 from `to` on, linear between.
-fn ramp_down(x: f64, from: f64, to: f64) -> f64 {
-    if to <= from {
-        return if x < from { 1.0 } else { 0.0 };
-    }
-    (1.0 - (x - from) / (to - from)).clamp(0.0, 1.0)
-}
-
 impl Governor {
     /// A governor of `plan`; with `geometry` it cooperates, without it it only catches up after
     /// a takeover.
@@ -149,6 +111,29 @@ impl Governor {
 
     pub fn plan(&self) -> &Trajectory {
         &self.plan
+    }
+
+    /// A support about to sleep between pushes (economy `rest = "hold"`): true when nothing
+    /// shapes its plan any more (the plan at its own time, or cooperating at full progress
+    /// within a microsecond of it), which is then made exact: the governor stands at the fixed
+    /// point a step would keep it at, so that skipping steps changes nothing of it.
+    pub fn settle_for_sleep(&mut self) -> bool {
+        const NEAR: f64 = 1e-6;
+        let settled = match self.warp {
+            Warp::Off => true,
+            Warp::CatchingUp => false,
+            Warp::Cooperating => {
+                !self.stopped
+                    && self.dragging == [false; 2]
+                    && self.delay_s.abs() < NEAR
+                    && self.lags.iter().all(|l| (l - 1.0).abs() < NEAR)
+            }
+        };
+        if settled && self.warp == Warp::Cooperating {
+            self.delay_s = 0.0;
+            self.lags = [1.0; 3];
+        }
+        settled
     }
 
     /// Take over where the support stands (a restart, a sensor's return): the plan time whose

@@ -1,7 +1,9 @@
 //! What the governor is told and tells: its thresholds, the conveyor as it sees it, what a
-//! neighbour published, and what it publishes in turn.
+//! neighbour published, and what it publishes in turn; what shaping gives a tick, and how.
 
 use serde::{Deserialize, Serialize};
+
+use crate::trajectory::Reference;
 
 /// When the governor slows and holds a support's plan.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -199,4 +201,44 @@ pub struct GovernorReport {
     pub dragging: bool,
     /// It is held by the bend around a neighbour left behind: go around it in turn.
     pub yielding: bool,
+}
+
+/// What shaping gave this tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shaped {
+    pub reference: Reference,
+    /// True while the (shaped) push runs.
+    pub active: bool,
+    /// The bend at this support's node from its own and its neighbours' estimates, rad.
+    pub bend_rad: Option<f64>,
+    /// The progress target is below the plan's: slowing or holding.
+    pub holding: bool,
+    /// The plan time τ the reference stands at, s.
+    pub plan_time_s: f64,
+    /// How heavily the chain loads this support's node.
+    pub load: PanLoad,
+    /// It drags a stalled neighbour.
+    pub dragging: bool,
+    /// It is held by the bend around a neighbour left behind (or one that yields): its own
+    /// neighbours go around it in turn.
+    pub yielding: bool,
+}
+
+/// How the governor shapes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub(super) enum Warp {
+    /// The plan at its own time, exactly (no cooperation, nothing to catch up).
+    Off,
+    /// Warped, catching up after a takeover; back to `Off` once caught up.
+    CatchingUp,
+    /// Warped, cooperating: bends, leads and neighbours' failures slow the plan.
+    Cooperating,
+}
+
+/// 1 below `from`, 0 from `to` on, linear between.
+pub(super) fn ramp_down(x: f64, from: f64, to: f64) -> f64 {
+    if to <= from {
+        return if x < from { 1.0 } else { 0.0 };
+    }
+    (1.0 - (x - from) / (to - from)).clamp(0.0, 1.0)
 }

@@ -7,6 +7,7 @@
 
 mod checks;
 mod cooperation;
+mod economy;
 mod error;
 mod faults;
 mod full_scale;
@@ -20,6 +21,7 @@ mod validate;
 mod validate_controller;
 
 pub use cooperation::{CooperationConfig, CooperationMode};
+pub use economy::{EconomyConfig, RestMode};
 pub use error::ConfigError;
 pub use faults::FaultSpec;
 pub use hosts::HostSpec;

@@ -7,6 +7,7 @@ use hydraulics::{
 use serde::{Deserialize, Serialize};
 
 use super::cooperation::{CooperationConfig, CooperationMode};
+use super::economy::EconomyConfig;
 use super::error::ConfigError;
 use super::faults::FaultSpec;
 use super::hosts::HostSpec;
@@ -51,6 +52,9 @@ pub struct Config {
     /// Distributed runs only: liveness, checkpoints and restarts.
     #[serde(default)]
     pub runtime: RuntimeConfig,
+    /// What a step may leave out (absent: nothing).
+    #[serde(default, skip_serializing_if = "EconomyConfig::is_off")]
+    pub economy: EconomyConfig,
     /// Supports that differ from the face-wide values; later tables win.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub overrides: Vec<Override>,

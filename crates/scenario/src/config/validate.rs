@@ -23,6 +23,11 @@ impl Config {
         check_disturbance(c)?;
         super::validate_controller::check_controller(c)?;
         check_runtime(c)?;
+        let full_scale = c.valve.is_some_and(|v| !v.is_ideal())
+            || c.resistance.is_some()
+            || c.conveyor.is_some()
+            || c.supply.is_some();
+        super::economy::check(&c.economy, full_scale)?;
         super::hosts::check(&c.hosts, c.face.supports)?;
 
         let canonical = self.to_toml();

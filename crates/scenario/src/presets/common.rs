@@ -82,6 +82,7 @@ pub(crate) fn base(preset: &str, supports: usize, schedule: Schedule) -> Config 
             pass_tolerance_m: None,
         },
         runtime: crate::config::RuntimeConfig::default(),
+        economy: crate::config::EconomyConfig::default(),
         valve: None,
         resistance: None,
         conveyor: None,

@@ -4,13 +4,15 @@
 //!   the in-process engine (the lower bound) and the same loop over Unix sockets;
 //! - [`realtime`]: a face on the wall clock: deadline misses, loop latency, command age;
 //! - [`latency`]: one exchange plant → support → plant, the wire against a Unix socket;
-//! - [`hosts`]: a face split over two hosts (Zenoh between them) against one host.
+//! - [`hosts`]: a face split over two hosts (Zenoh between them) against one host;
+//! - [`pass`]: one pass of the `longwall` face with the economies and without them.
 
 mod common;
 pub mod floor;
 pub mod hosts;
 pub mod latency;
 pub mod lockstep;
+pub mod pass;
 pub mod realtime;
 pub mod uds;
 
@@ -29,6 +31,9 @@ pub enum BenchCommand {
     Latency(latency::LatencyArgs),
     /// A face over two hosts (loopback, network namespaces, delay, loss) against one host.
     Hosts(hosts::HostsArgs),
+    /// One pass of a preset with the economies (`--economy hold`) and without: wall times,
+    /// their ratio, and what the approximation moved.
+    Pass(pass::PassArgs),
     /// The far side of `bench latency` (started by it).
     #[command(hide = true)]
     LatencyPeer(latency::PeerArgs),
@@ -46,6 +51,7 @@ pub fn run(command: &BenchCommand) -> Result<ExitCode> {
         BenchCommand::Realtime(args) => realtime::run(args),
         BenchCommand::Latency(args) => latency::run(args),
         BenchCommand::Hosts(args) => hosts::run(args),
+        BenchCommand::Pass(args) => pass::run(args),
         BenchCommand::LatencyPeer(args) => latency::peer(args),
         BenchCommand::LockstepUdsPeer(args) => uds::peer(args),
         BenchCommand::LockstepFloorPeer(args) => floor::peer(args),
