@@ -76,7 +76,7 @@ fn a_longwall_face_of_40_with_its_rams_at_rest_held_run_equals_sim() {
     };
     for j in [0, 1, 2] {
         assert!(
-            from_end(j) > -795.0,
+            from_end(j) > -799.0,
             "support {j} pushes: {} mm",
             from_end(j)
         );

@@ -13,6 +13,9 @@ pub struct Summary {
     /// `cooperation.mode`: none, paper or governor.
     #[serde(default)]
     pub cooperation: String,
+    /// `economy.rest` when it is on (`hold`: an approximation); absent when off.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub economy: Option<String>,
     pub seed: u64,
     pub command: String,
     pub version: String,

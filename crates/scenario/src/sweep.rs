@@ -331,8 +331,8 @@ pub fn apply(base: &Config, index: usize, point: &Point) -> Result<ValidConfig, 
 }
 
 /// Set `doc[key]` for a dotted key (a segment that is a number indexes an array, as in
-/// `overrides.0.extra_resistance_n`). A missing leaf is added (the config decides whether it is
-/// a field); a missing table on the way is refused. A number takes the type already there.
+/// `overrides.0.extra_resistance_n`). A missing leaf or section is added (the config decides
+/// whether it has such a field). A number takes the type already there.
 fn set(doc: &mut Value, key: &str, value: Value) -> Result<(), String> {
     let segments: Vec<&str> = key.split('.').collect();
     if segments.iter().any(|s| s.is_empty()) {
@@ -343,9 +343,11 @@ fn set(doc: &mut Value, key: &str, value: Value) -> Result<(), String> {
     for (i, seg) in path.iter().enumerate() {
         let here = segments[..=i].join(".");
         at = match at {
+            // A section the base leaves out (it prints only what is set, as `[economy]` when
+            // off) is added; whether the config has it is for the config to say.
             Value::Table(t) => t
-                .get_mut(*seg)
-                .ok_or_else(|| format!("unknown key: the config has no section `{here}`"))?,
+                .entry(seg.to_string())
+                .or_insert_with(|| Value::Table(toml::Table::new())),
             Value::Array(a) => {
                 let n: usize = seg
                     .parse()

@@ -127,9 +127,13 @@ pub fn result_table(s: &Summary) -> String {
         let _ = writeln!(out, "{line}");
     }
     let worst_sat = s.saturation_pct.iter().copied().fold(0.0, f64::max);
+    let economy = match &s.economy {
+        Some(e) => format!("; economy {e} (rams at rest held, idle supports asleep)"),
+        None => String::new(),
+    };
     let _ = writeln!(
         out,
-        "valve at its limit on {worst_sat:.2} % of ticks after t = 1 s; wall {:.2} s ({:.0}x real time)",
+        "valve at its limit on {worst_sat:.2} % of ticks after t = 1 s; wall {:.2} s ({:.0}x real time){economy}",
         s.runtime.wall_s, s.runtime.realtime_factor
     );
     out

@@ -137,7 +137,10 @@ fn bad_input_is_refused_naming_the_key() {
         "{e}"
     );
     let e = refuse("preset = \"paper-rig\"\n[vary]\n\"controler.pi.kp_v_per_m\" = [1.0]\n");
-    assert!(e.contains("no section `controler`"), "{e}");
+    assert!(
+        e.contains("controler") && e.contains("unknown field"),
+        "{e}"
+    );
     let e =
         refuse("preset = \"paper-rig\"\n[vary]\n\"controller.pi.kp_v_per_m\" = [100.0, -1.0]\n");
     assert!(
@@ -179,4 +182,24 @@ fn an_array_entry_is_set_by_its_index() {
         .expect_err("no second override")
         .to_string();
     assert!(e.contains("index 1 of 1"), "{e}");
+}
+
+#[test]
+fn a_section_the_base_leaves_out_can_be_varied() {
+    // `[economy]` is not printed while it is off; varying it adds it.
+    let base = presets::by_name("longwall").expect("a preset");
+    let file = SweepFile::from_toml(
+        "preset = \"longwall\"\n[vary]\n\"economy.rest\" = [\"off\", \"hold\"]\n",
+    )
+    .expect("parses");
+    let points = file.points(None).expect("points");
+    let modes: Vec<_> = points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| apply(&base, i, p).expect("valid").economy.rest)
+        .collect();
+    assert_eq!(
+        modes,
+        [crate::config::RestMode::Off, crate::config::RestMode::Hold]
+    );
 }
