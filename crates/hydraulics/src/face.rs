@@ -1,7 +1,8 @@
 //! The whole line: N cylinders (each with its own parameters), what couples neighbours (the
 //! rig's dead-zone spring or the pan chain), their disturbances, the optional parts of a
 //! full-scale face (valve as built, push resistance, shared supply), and the fixed-step RK4
-//! integrator that advances them over one control tick with the commands held (zero-order hold).
+//! integrator that advances them over one control tick with the commands held (zero-order hold):
+//! every cylinder, or on a face that holds rams at rest (`rest`) those still awake, in order.
 //!
 //! A face without the optional parts runs exactly the paper's Eqs. (1)–(4), the same floating
 //! point operations as before the parts existed (the paper presets' traces are pinned): every

@@ -43,7 +43,7 @@ pub struct SweepArgs {
 }
 
 pub fn run(args: &SweepArgs) -> Result<ExitCode> {
-    let (keys, planned, jobs) = plan(args)?;
+    let (text, keys, planned, jobs) = plan(args)?;
     if args.dry_run {
         for p in &planned {
             println!("{:>5}  {}  {}", p.index, p.dir, sweep::describe(&p.point));
@@ -58,11 +58,9 @@ pub fn run(args: &SweepArgs) -> Result<ExitCode> {
     let points_dir = args.out.join("points");
     std::fs::create_dir_all(&points_dir)
         .with_context(|| format!("cannot create {}", points_dir.display()))?;
-    runtime::rundir::write_text(
-        &args.out,
-        "sweep.toml",
-        &std::fs::read_to_string(&args.sweep).unwrap_or_default(),
-    )?;
+    // The sweep as it was run: the command (its flags apply to every point), then the file.
+    let command = std::env::args().collect::<Vec<_>>().join(" ");
+    runtime::rundir::write_text(&args.out, "sweep.toml", &format!("# {command}\n{text}"))?;
     let mut finished = finished_runs(&points_dir);
     // A finished run is found by its fingerprint wherever it is under points/.
     let mut dirs: Vec<String> = planned.iter().map(|p| p.dir.clone()).collect();
@@ -148,9 +146,9 @@ pub fn run(args: &SweepArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The sweep's varied keys and its points, every one validated before anything runs, and the
-/// pool's size.
-fn plan(args: &SweepArgs) -> Result<(Vec<String>, Vec<Planned>, usize)> {
+/// The sweep file's text, its varied keys and its points, every one validated before anything
+/// runs, and the pool's size.
+fn plan(args: &SweepArgs) -> Result<(String, Vec<String>, Vec<Planned>, usize)> {
     let text = std::fs::read_to_string(&args.sweep)
         .with_context(|| format!("cannot read sweep file {}", args.sweep.display()))?;
     let at = |e: sweep::SweepError| anyhow::anyhow!("{}: {e}", args.sweep.display());
@@ -199,7 +197,7 @@ fn plan(args: &SweepArgs) -> Result<(Vec<String>, Vec<Planned>, usize)> {
         Some(j) => j,
         None => std::thread::available_parallelism().map_or(1, usize::from),
     };
-    Ok((keys, planned, jobs))
+    Ok((text, keys, planned, jobs))
 }
 
 /// A run that needs no second run: it ran to its end, or stopped at a stall as configured.
