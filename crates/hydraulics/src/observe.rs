@@ -140,30 +140,39 @@ impl Face {
                 coupling_rates[i - 1] -= rate;
             }
         }
-        out.extend((0..n).map(|i| {
-            let p = &model.params[i];
-            let (r, s) = (&rates[i], &states[i]);
-            let mut force_rate = self.disturbances[i].force_n.rate(t_s) - coupling_rates[i];
-            if let Some(res) = model.parts.resistance.get(i) {
-                force_rate -= res.force_rate_n_s(
-                    s.velocity_mps,
-                    r.acceleration_mps2,
-                    s.position_m,
-                    state.aux[i].bristle_m,
-                );
-            }
-            let jerk = (p.piston_area_m2 * r.cap_pressure_pa_s
-                - p.annulus_area_m2 * r.rod_pressure_pa_s
-                - p.viscous_friction_n_s_per_m * r.acceleration_mps2
-                + force_rate)
-                / p.mass_kg;
-            CylinderObservation {
-                acceleration_mps2: r.acceleration_mps2,
-                jerk_mps3: jerk,
-                coupling_force_n: forces[i],
-                joint_angle_rad: bends[i],
-            }
+        out.extend((0..n).map(|i| CylinderObservation {
+            acceleration_mps2: rates[i].acceleration_mps2,
+            jerk_mps3: self.full_scale_jerk(i, state, &rates[i], coupling_rates[i], t_s),
+            coupling_force_n: forces[i],
+            joint_angle_rad: bends[i],
         }));
+    }
+
+    /// y⃛ of cylinder i by the chain rule on Eq. (1), from its rates and ḟ_c (module doc).
+    fn full_scale_jerk(
+        &self,
+        i: usize,
+        state: &FaceState,
+        r: &CylinderRates,
+        coupling_rate: f64,
+        t_s: f64,
+    ) -> f64 {
+        let p = &self.model.params[i];
+        let s = &state.cylinders[i];
+        let mut force_rate = self.disturbances[i].force_n.rate(t_s) - coupling_rate;
+        if let Some(res) = self.model.parts.resistance.get(i) {
+            force_rate -= res.force_rate_n_s(
+                s.velocity_mps,
+                r.acceleration_mps2,
+                s.position_m,
+                state.aux[i].bristle_m,
+            );
+        }
+        (p.piston_area_m2 * r.cap_pressure_pa_s
+            - p.annulus_area_m2 * r.rod_pressure_pa_s
+            - p.viscous_friction_n_s_per_m * r.acceleration_mps2
+            + force_rate)
+            / p.mass_kg
     }
 
     /// [`Self::observe_state`] on a face that holds rams at rest, reusing `out` from the tick
@@ -241,22 +250,8 @@ impl Face {
             };
         }
         for &i in awake {
-            let p = &model.params[i];
-            let (r, s) = (&rates[i], &states[i]);
-            let mut force_rate = self.disturbances[i].force_n.rate(t_s) - coupling_rates[i];
-            if let Some(res) = model.parts.resistance.get(i) {
-                force_rate -= res.force_rate_n_s(
-                    s.velocity_mps,
-                    r.acceleration_mps2,
-                    s.position_m,
-                    state.aux[i].bristle_m,
-                );
-            }
-            let jerk = (p.piston_area_m2 * r.cap_pressure_pa_s
-                - p.annulus_area_m2 * r.rod_pressure_pa_s
-                - p.viscous_friction_n_s_per_m * r.acceleration_mps2
-                + force_rate)
-                / p.mass_kg;
+            let r = &rates[i];
+            let jerk = self.full_scale_jerk(i, state, r, coupling_rates[i], t_s);
             let bend = match &model.parts.chain {
                 Some(chain) if i > 0 && i + 1 < n => chain.bend_rad(
                     states[i - 1].position_m,
