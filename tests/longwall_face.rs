@@ -29,22 +29,22 @@ fn largest_reference_lags(trace: &Path) -> Vec<f64> {
     lag
 }
 
+/// The `longwall` preset on 40 supports for 50 s: pushes start every 10.5 s from 5 s, so by
+/// 50 s five are under way.
+const LONGWALL_40: [&str; 8] = [
+    "--preset",
+    "longwall",
+    "--supports",
+    "40",
+    "--duration",
+    "50",
+    "--record-every",
+    "20",
+];
+
 #[test]
 fn a_longwall_face_of_40_run_equals_sim_over_five_pushes() {
-    // Pushes start every 10.5 s from 5 s: by 50 s five are under way.
-    let sim = assert_run_equals_sim(
-        "lw40",
-        &[
-            "--preset",
-            "longwall",
-            "--supports",
-            "40",
-            "--duration",
-            "50",
-            "--record-every",
-            "20",
-        ],
-    );
+    let sim = assert_run_equals_sim("lw40", &LONGWALL_40);
     assert_eq!(sim["cooperation"], "governor");
 }
 
@@ -54,18 +54,7 @@ fn a_longwall_face_of_40_with_its_rams_at_rest_held_run_equals_sim() {
     // both decided from what `sim` decides them from.
     let sim = assert_run_equals_sim(
         "lw40hold",
-        &[
-            "--preset",
-            "longwall",
-            "--supports",
-            "40",
-            "--duration",
-            "50",
-            "--record-every",
-            "20",
-            "--economy",
-            "hold",
-        ],
+        &[&LONGWALL_40[..], &["--economy", "hold"]].concat(),
     );
     // The pushes under way moved on (a push lasts about 190 s); the supports the shearer has
     // not reached were held and stayed.

@@ -153,7 +153,7 @@ impl Face {
 
     /// Cylinder i was held at rest over the last step.
     pub fn is_held(&self, i: usize) -> bool {
-        self.rest.as_ref().is_some_and(|r| r.is_frozen(i))
+        self.rest.as_ref().is_some_and(|r| r.is_held(i))
     }
 
     /// Switch on the parts of a full-scale face. The spools start centred, the bristles

@@ -230,7 +230,7 @@ impl Face {
         }
         let steady = |i: usize| rest.is_held_steady(i);
         for i in 0..n {
-            if !rest.is_frozen(i) {
+            if !rest.is_held(i) {
                 continue;
             }
             let keep = (i.saturating_sub(1)..=(i + 1).min(n - 1)).all(steady);

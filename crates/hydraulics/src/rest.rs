@@ -1,6 +1,6 @@
 //! Rams at rest: which cylinders a step integrates. A ram behind a closed valve whose spool has
 //! settled, slower than `speed_mps`, with every connector at its node free by a margin, is held
-//! where it is (frozen) once this has been so for `dwell_s`; the face integrates only the others
+//! where it is once this has been so for `dwell_s`; the face integrates only the others
 //! (`awake`), until the ram's command opens its valve, it moves, or a neighbour bends a joint at
 //! its node towards the stop. This is the economy of a face at rest (docs/architecture.md,
 //! "Economies"): at any moment only the snake behind the shearer moves.
@@ -46,9 +46,8 @@ impl Default for RestParams {
 pub(crate) struct RestWatch {
     params: RestParams,
     dwell_ticks: u32,
-    /// Ticks each ram has been at rest.
+    /// Ticks each ram has been at rest: beyond the dwell it is held.
     quiet_ticks: Vec<u32>,
-    frozen: Vec<bool>,
     /// The rams the step integrates, in order.
     awake: Vec<usize>,
 }
@@ -59,7 +58,6 @@ impl RestWatch {
             params,
             dwell_ticks: (params.dwell_s / dt_control_s).ceil() as u32,
             quiet_ticks: vec![0; n],
-            frozen: vec![false; n],
             awake: (0..n).collect(),
         }
     }
@@ -79,8 +77,11 @@ impl RestWatch {
             .is_some_and(|&q| q > self.dwell_ticks + 1)
     }
 
-    pub(crate) fn is_frozen(&self, i: usize) -> bool {
-        self.frozen.get(i).copied().unwrap_or(false)
+    /// Held over the last step.
+    pub(crate) fn is_held(&self, i: usize) -> bool {
+        self.quiet_ticks
+            .get(i)
+            .is_some_and(|&q| q > self.dwell_ticks)
     }
 
     /// At a tick's start, with its commands (and the on/off pilots) applied: hold the rams at
@@ -104,15 +105,14 @@ impl RestWatch {
             } else {
                 0
             };
-            let frozen = self.quiet_ticks[i] > self.dwell_ticks;
-            if frozen && !self.frozen[i] {
+            if self.quiet_ticks[i] == self.dwell_ticks + 1 {
+                // Held from this tick on.
                 stage.cylinders[i] = state.cylinders[i];
                 if let (Some(s), Some(a)) = (stage.aux.get_mut(i), state.aux.get(i)) {
                     *s = *a;
                 }
             }
-            self.frozen[i] = frozen;
-            if !frozen {
+            if !self.is_held(i) {
                 self.awake.push(i);
             }
         }

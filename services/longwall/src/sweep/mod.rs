@@ -85,7 +85,7 @@ pub fn run(args: &SweepArgs) -> Result<ExitCode> {
             planned.len(),
             args.out.display(),
             todo.len(),
-            jobs.min(todo.len()).max(usize::from(!todo.is_empty()))
+            jobs.min(todo.len())
         );
     }
     let stop = runtime::signals::stop_flag();

@@ -48,8 +48,6 @@ impl PointMetrics {
         stalled.sort_unstable();
         stalled.dedup();
         Self {
-            // A run stopped at a stall, as configured, is finished too; only an interrupted
-            // one is not.
             complete: s.complete,
             pass_time_s: s.face.pass_time_s,
             straightness_final_mm: s.face.straightness_final_mm,
