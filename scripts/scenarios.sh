@@ -148,3 +148,76 @@ supports = [20, 20]
 supply_pressure_scale = 0.5
 extra_resistance_n = 100000.0
 EOF
+
+# Many shears (docs/shears.md): the `longwall` preset on 40 supports over 10 passes, the shields
+# advancing after every push, as `longwall sim --preset longwall --supports 40 --passes 10
+# --record-every 1000 --print-config` prints it, with each scenario's tables appended.
+shears_base() { "$longwall" sim --preset "$1" --supports 40 --passes 10 --record-every 1000 --print-config; }
+
+write_shears() { # name preset; as `write`, on the shears' base of that preset
+    local name=$1 preset=$2 text header tables
+    text=$(cat)
+    header=${text%%$'\n'---$'\n'*}
+    tables=${text#*$'\n'---$'\n'}
+    { printf '%s\n' "$header"; shears_base "$preset"; printf '\n%s\n' "$tables"; } > "deploy/scenarios/$name.toml"
+    echo "wrote deploy/scenarios/$name.toml"
+}
+
+write_shears soft-floor longwall <<'EOF2'
+# The `longwall` preset (deploy/longwall.toml documents its numbers) on a 40-support face over
+# 10 passes of the shearer, cut in both directions, each support's shield advancing after its
+# push (docs/shears.md). Run: `longwall sim deploy/scenarios/soft-floor.toml` (no alignment:
+# every push a full web to the target stroke); add `--alignment offsets` (the face computer's
+# corrections from an inertial unit's face line) or `--alignment neighbours`.
+#
+# Supports 15-24 stand on soft floor (a wet mudstone band): each of their advances falls 5 mm
+# shorter than elsewhere, tapered over the floor field's correlation length at the zone's
+# edges. No source gives a soft floor's shortfall per advance: 5 mm is chosen to show the
+# mechanism within 10 passes, not as a measured figure. Without alignment the zone's pans fall
+# behind by about that much on every pass; with it the face stays within the bound
+# docs/shears.md states.
+---
+# the soft zone
+[[advance.floor.zones]]
+supports = [15, 24]
+kind = "soft"
+shortfall_m = 0.005
+EOF2
+
+write_shears soft-floor-installed longwall-installed <<'EOF2'
+# `soft-floor.toml` as today's practice runs it: the `longwall-installed` preset (on/off
+# valves, a target stroke with neighbour interlocks, the shields' stroke sensors;
+# deploy/longwall-installed.toml documents it) on the same 40 supports, the same floor and the
+# same 10 passes. Run: `longwall sim deploy/scenarios/soft-floor-installed.toml`, with
+# `--alignment offsets` or `--alignment neighbours` for the face kept straight.
+---
+# the soft zone
+[[advance.floor.zones]]
+supports = [15, 24]
+kind = "soft"
+shortfall_m = 0.005
+EOF2
+
+# A short, quick face of many shears for tests and first tries: 10 supports, a 0.2 m web cut at
+# 30 m/min with a 17.5 m snake (a pass lasts 106.5 s), 2 passes.
+quick() {
+    "$longwall" sim --preset longwall --supports 10 --passes 2 --record-every 10 --print-config |
+        sed -e 's/^web_m = .*/web_m = 0.2/' \
+            -e 's/^shearer_speed_m_per_min = .*/shearer_speed_m_per_min = 30.0/' \
+            -e 's/^snake_length_m = .*/snake_length_m = 17.5/' \
+            -e 's/^settle_s = .*/settle_s = 5.0/' \
+            -e 's/^allowance_s = .*/allowance_s = 30.0/' \
+            -e 's/^duration_s = .*/duration_s = 213.0/'
+}
+{
+    cat <<'EOF2'
+# A short face of many shears, quick to run: the `longwall` preset's rams, valves and chain on
+# 10 supports, a 0.2 m web cut at 30 m/min behind a 17.5 m snake, 2 passes in both directions
+# (106.5 s each: the pushes, then 30 s kept for the shields' advances). Run:
+# `longwall sim deploy/scenarios/shears-quick.toml`, or `longwall run` on it (the tests check
+# that the two agree bit for bit, and that a support killed during its advance ends where it
+# would have). docs/shears.md gives the model.
+EOF2
+    quick
+} > deploy/scenarios/shears-quick.toml
+echo "wrote deploy/scenarios/shears-quick.toml"

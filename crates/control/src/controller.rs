@@ -100,6 +100,10 @@ pub struct ControlOutput {
     /// neighbours go around it.
     #[serde(default)]
     pub left_behind: bool,
+    /// Set while the support's shield is lowered for its advance (module `engine::shield`):
+    /// the ram pulls the shield towards its held pan instead of pushing the pan.
+    #[serde(default)]
+    pub lowered: bool,
     /// The reference position the controller tracked, m (None when it tracked none: idle by
     /// fault, or open loop).
     pub reference_m: Option<f64>,
@@ -116,6 +120,7 @@ impl ControlOutput {
             degraded: true,
             stalled: false,
             left_behind: false,
+            lowered: false,
             reference_m: None,
         }
     }

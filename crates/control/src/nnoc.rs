@@ -356,6 +356,7 @@ impl Controller for Nnoc {
             degraded: false,
             stalled: false,
             left_behind: false,
+            lowered: false,
             reference_m: Some(input.reference.position_m),
         }
     }

@@ -69,6 +69,7 @@ impl Controller for Pi {
                 degraded: false,
                 stalled: false,
                 left_behind: false,
+                lowered: false,
                 reference_m: Some(input.reference.position_m),
             };
         }
@@ -98,6 +99,7 @@ impl Controller for Pi {
             degraded: false,
             stalled: false,
             left_behind: false,
+            lowered: false,
             reference_m: Some(input.reference.position_m),
         }
     }

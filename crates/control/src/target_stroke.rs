@@ -238,6 +238,7 @@ impl Controller for TargetStroke {
             degraded: false,
             stalled: matches!(self.phase, PushPhase::Stalled | PushPhase::TimedOut),
             left_behind: false,
+            lowered: false,
             reference_m: None,
         }
     }

@@ -4,7 +4,8 @@
 //!
 //! Layout: magic `LWCK`, format version (u32 LE), config fingerprint (u64 LE), run id (u64 LE),
 //! tick (u64 LE), payload length (u64 LE), the first 8 bytes of the payload's SHA-256, then the
-//! payload: the controller serialised with bincode 2 (serde, standard config). Anything that
+//! payload: the controller and, on a face of many shears, the support's place in them
+//! (`SavedShears`), serialised together with bincode 2 (serde, standard config). Anything that
 //! does not match exactly — short, garbage, another format, another config, another run — is
 //! refused with a reason.
 
@@ -13,7 +14,7 @@ use sha2::{Digest, Sha256};
 
 const MAGIC: &[u8; 4] = b"LWCK";
 /// Bump on any change of the layout or of a serialised controller type.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 const HEADER_LEN: usize = 4 + 4 + 8 + 8 + 8 + 8 + 8;
 
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -46,6 +47,14 @@ pub struct Checkpoint {
     /// The last tick the saved controller stepped.
     pub tick: u64,
     pub controller: AnyController,
+    pub shears: Option<SavedShears>,
+}
+
+/// A support's place in the shears: its cycle, and the plan of the pass it is in.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SavedShears {
+    pub cycle: crate::shield::ShieldCycle,
+    pub plan: control::Trajectory,
 }
 
 fn checksum(payload: &[u8]) -> [u8; 8] {
@@ -64,10 +73,11 @@ pub struct Owner {
 
 pub fn encode(
     controller: &AnyController,
+    shears: Option<SavedShears>,
     tick: u64,
     owner: Owner,
 ) -> Result<Vec<u8>, CheckpointError> {
-    let payload = bincode::serde::encode_to_vec(controller, bincode::config::standard())
+    let payload = bincode::serde::encode_to_vec((controller, shears), bincode::config::standard())
         .map_err(|e| CheckpointError::Encode(e.to_string()))?;
     let mut out = Vec::with_capacity(HEADER_LEN + payload.len());
     out.extend_from_slice(MAGIC);
@@ -126,7 +136,7 @@ pub fn decode(bytes: &[u8], owner: Owner) -> Result<Checkpoint, CheckpointError>
     if bytes[40..48] != checksum(payload) {
         return Err(CheckpointError::Checksum);
     }
-    let (controller, used) =
+    let ((controller, shears), used) =
         bincode::serde::decode_from_slice(payload, bincode::config::standard())
             .map_err(|e| CheckpointError::Decode(e.to_string()))?;
     if used != payload.len() {
@@ -135,7 +145,11 @@ pub fn decode(bytes: &[u8], owner: Owner) -> Result<Checkpoint, CheckpointError>
             payload.len() - used
         )));
     }
-    Ok(Checkpoint { tick, controller })
+    Ok(Checkpoint {
+        tick,
+        controller,
+        shears,
+    })
 }
 
 #[cfg(test)]
@@ -150,7 +164,7 @@ mod tests {
     /// Support 1's NNOC (which holds support 0's plan), 0.5 s into its push.
     fn stepped(config: scenario::Config) -> AnyController {
         let config = config.validate().expect("valid");
-        let mut c = crate::support::build_controller(&config, 1).expect("nnoc");
+        let mut c = crate::build_controller(&config, 1).expect("nnoc");
         let plan = config.trajectory(1);
         for k in 0..500 {
             c.step(&ControlInput::on_plan(
@@ -170,7 +184,7 @@ mod tests {
             fingerprint: 0xFEED,
             run: 3,
         };
-        let bytes = encode(&c, 1234, owner).expect("encode");
+        let bytes = encode(&c, None, 1234, owner).expect("encode");
         let back = decode(&bytes, owner).expect("decode");
         assert_eq!(back.tick, 1234);
         assert_eq!(back.controller, c);
@@ -194,7 +208,7 @@ mod tests {
             fingerprint: 0xFEED,
             run: 3,
         };
-        let back = decode(&encode(&c, 99, owner).expect("encode"), owner).expect("decode");
+        let back = decode(&encode(&c, None, 99, owner).expect("encode"), owner).expect("decode");
         assert_eq!(back.controller, c);
     }
 
@@ -205,7 +219,7 @@ mod tests {
             fingerprint: 42,
             run: 9,
         };
-        let bytes = encode(&c, 7, owner).expect("encode");
+        let bytes = encode(&c, None, 7, owner).expect("encode");
         for cut in [0, 3, HEADER_LEN - 1, HEADER_LEN, bytes.len() - 1] {
             assert!(
                 decode(&bytes[..cut], owner).is_err(),

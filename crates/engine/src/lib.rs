@@ -11,17 +11,20 @@
 //! only tick k−1 neighbour data, the stepping order cannot change a bit of the result;
 //! [`LocalSupports::set_order`] exists to prove it.
 
+mod build;
 pub mod checkpoint;
 mod error;
 mod local;
 mod recorder;
+mod shears;
+pub mod shield;
 mod sleep;
 pub mod support;
 mod supports;
 
+pub use build::build_controller;
 pub use error::EngineError;
 pub use local::LocalSupports;
-pub use support::build_controller;
 pub use supports::{Supports, TickInput, TickOutputs};
 
 use control::{ControlOutput, OnStall, StallEvent};
@@ -52,6 +55,8 @@ pub struct Engine {
     faults: scenario::summary::Faults,
     /// The supports of `longwall sim`, when they run in this process.
     local: Option<LocalSupports>,
+    /// The face's side of many shears (a face with `[advance]`).
+    shears: Option<shears::FaceComputer>,
 }
 
 impl Engine {
@@ -80,6 +85,14 @@ impl Engine {
             Some(rest) => face.with_rest(rest)?,
             None => face,
         };
+        let face = match &config.advance {
+            Some(a) => face.with_shields(hydraulics::ShieldParams {
+                mass_kg: a.shield_mass_kg,
+                friction_n: a.friction_n(),
+            })?,
+            None => face,
+        };
+        let shears = shears::FaceComputer::of(&config, &face);
         Ok(Self {
             sensor_rngs: (0..n).map(|j| config.sensor_rng(j)).collect(),
             sensors: (0..n)
@@ -101,6 +114,7 @@ impl Engine {
             },
             face,
             local: None,
+            shears,
             config,
         })
     }
@@ -163,6 +177,9 @@ impl Engine {
     ) -> Result<(), S::Error> {
         let tick = self.tick;
         let t_s = self.config.tick_time_s(tick);
+        if let Some(shears) = &mut self.shears {
+            shears.before_tick(&self.config, t_s, &mut self.face);
+        }
         self.measure(t_s);
         let Self {
             config,
@@ -170,12 +187,14 @@ impl Engine {
             recorder,
             measurements,
             out,
+            shears,
             ..
         } = self;
         let input = TickInput {
             tick,
             t_s,
             measurements,
+            alignment_m: shears.as_ref().map_or(&[], |s| s.corrections_m()),
         };
         out.reports.fill(StepReport::default());
         supports.exchange(input, out, &mut || match recorder.record(face, config) {
@@ -185,6 +204,9 @@ impl Engine {
         // An implementation that never called `meanwhile` leaves the previous tick pending.
         if let Some(r) = self.recorder.record(&self.face, &self.config) {
             rows(tick - 1, r)?;
+        }
+        if let Some(shears) = &mut self.shears {
+            shears.note_force(self.recorder.peak_coupling_force_n());
         }
         for (j, report) in self.out.reports.iter().enumerate() {
             note_into(&mut self.faults, tick, j, *report);
@@ -217,6 +239,9 @@ impl Engine {
 
     /// The last tick's rows, once the run is over (or interrupted).
     pub fn finish(&mut self) -> Option<(u64, &[TraceRow])> {
+        if let Some(shears) = &mut self.shears {
+            shears.finish(self.config.tick_time_s(self.tick), &self.face);
+        }
         let last = self.tick.checked_sub(1)?;
         self.recorder
             .record(&self.face, &self.config)
@@ -266,6 +291,11 @@ impl Engine {
             *c = out.command_v;
             self.faults.safe_ticks += u64::from(out.degraded);
         }
+        if self.shears.is_some() {
+            for (j, out) in self.out.outputs.iter().enumerate() {
+                self.face.set_lowered(j, out.lowered);
+            }
+        }
         self.recorder.hold(
             self.tick,
             self.face.state(),
@@ -278,9 +308,20 @@ impl Engine {
         Ok(())
     }
 
-    /// Final positions of the face, for the final straightness.
+    /// Final positions of the face (its pans), for the final straightness.
     pub fn final_positions_m(&self) -> Vec<f64> {
-        self.face.states().iter().map(|s| s.position_m).collect()
+        (0..self.face.len()).map(|j| self.face.pan_m(j)).collect()
+    }
+
+    /// The record of each pass so far (empty on a face without `[advance]`; the pass in
+    /// progress is added by [`Self::finish`]).
+    pub fn pass_records(&self) -> &[scenario::metrics::passes::PassRecord] {
+        self.shears.as_ref().map_or(&[], |s| s.records())
+    }
+
+    /// The pan and shield lines at the end of each pass recorded.
+    pub fn pass_lines(&self) -> &[scenario::metrics::passes::PassLine] {
+        self.shears.as_ref().map_or(&[], |s| s.lines())
     }
 }
 

@@ -4,8 +4,9 @@ use control::{ControlOutput, NeighbourEstimate};
 use scenario::config::ControllerKind;
 use scenario::{InputTable, ValidConfig};
 
+use crate::build::build_controller;
 use crate::error::EngineError;
-use crate::support::{SupportLogic, build_controller};
+use crate::support::SupportLogic;
 use crate::supports::{Supports, TickInput, TickOutputs};
 
 /// Where the commands of an in-process run come from.
@@ -95,6 +96,9 @@ impl Supports for LocalSupports {
                         j.checked_sub(1).and_then(|i| published[i]),
                         published.get(j + 1).copied().flatten(),
                     ];
+                    if let Some(&c) = input.alignment_m.get(j) {
+                        logic[j].set_alignment(c);
+                    }
                     let (o, report) =
                         logic[j].step(input.tick, input.t_s, input.measurements[j], neighbours);
                     out.outputs[j] = o;

@@ -22,6 +22,43 @@ pub(crate) struct Recorder {
     saturated: Vec<bool>,
     rows: Vec<TraceRow>,
     metrics: Metrics,
+    /// On a face of many shears, the plan is each pass's nominal push (from the nominal line
+    /// of the pass before).
+    passes: Option<NominalPasses>,
+}
+
+/// The nominal plans of a face of many shears: pass p pushes from y₀ + p·W by W.
+#[derive(Debug, Clone)]
+struct NominalPasses {
+    plan: scenario::config::ShearerPlan,
+    supports: usize,
+    period_s: f64,
+    start_m: f64,
+}
+
+impl NominalPasses {
+    fn of(config: &ValidConfig) -> Option<Self> {
+        config.advance.as_ref()?;
+        Some(Self {
+            plan: config.shearer()?,
+            supports: config.face.supports,
+            period_s: config.pass_period_s()?,
+            start_m: config.start.position_m,
+        })
+    }
+
+    fn nominal(&self, support: usize, t_s: f64) -> Trajectory {
+        let pass = ((t_s / self.period_s).floor().max(0.0) as u32).min(self.plan.passes - 1);
+        let web = self.plan.web_m;
+        self.plan.pass_push(
+            pass,
+            support,
+            self.supports,
+            self.period_s,
+            self.start_m + f64::from(pass) * web,
+            web,
+        )
+    }
 }
 
 impl Recorder {
@@ -29,9 +66,17 @@ impl Recorder {
         let n = config.face.supports;
         let windows = (0..n).map(|j| config.error_window_s(j)).collect();
         let with_estimation = config.controller.kind == ControllerKind::Nnoc;
+        let passes = NominalPasses::of(config);
+        // Many shears: the face is judged against the last pass's nominal line.
+        let last_pass_s = config.timing.duration_s - config.timing.dt_control_s;
         let plan = scenario::metrics::FacePlan {
             pass_tolerance_m: config.pass_tolerance_m(),
-            trajectories: (0..n).map(|j| config.trajectory(j)).collect(),
+            trajectories: (0..n)
+                .map(|j| match &passes {
+                    Some(p) => p.nominal(j, last_pass_s),
+                    None => config.trajectory(j),
+                })
+                .collect(),
             dt_s: config.timing.dt_control_s,
             joint_limit_deg: config.conveyor.map(|c| c.joint_limit_deg),
             rated_connector_load_n: config.conveyor.and_then(|c| c.rated_connector_load_n),
@@ -51,6 +96,7 @@ impl Recorder {
             saturated: vec![false; n],
             rows: vec![TraceRow::default(); n],
             metrics: Metrics::new(windows, with_estimation).with_plan(plan),
+            passes,
         }
     }
 
@@ -61,6 +107,11 @@ impl Recorder {
     /// The force the pan chain put on support `j` in the last recorded tick, N.
     pub(crate) fn last_coupling_force_n(&self, j: usize) -> f64 {
         self.rows.get(j).map_or(0.0, |r| r.fc_n)
+    }
+
+    /// The largest |f_c| of the last recorded tick, N.
+    pub(crate) fn peak_coupling_force_n(&self) -> f64 {
+        self.rows.iter().map(|r| r.fc_n.abs()).fold(0.0, f64::max)
     }
 
     /// Keep what tick `tick`'s rows need, before the face integrates it.
@@ -91,13 +142,18 @@ impl Recorder {
             let s = self.snapshot.cylinders[j];
             let o = &self.observations[j];
             let out = &self.outputs[j];
-            let yd_m = self.trajectories[j].sample(t).position_m;
+            let yd_m = match &self.passes {
+                Some(p) => p.nominal(j, t).sample(t).position_m,
+                None => self.trajectories[j].sample(t).position_m,
+            };
             *row = TraceRow {
                 t_s: t,
                 support: j,
                 yd_m,
                 yr_m: out.reference_m.unwrap_or(yd_m),
-                y_m: s.position_m,
+                y_m: face
+                    .shields()
+                    .map_or(s.position_m, |sh| sh.pan_m(j, s.position_m)),
                 y_meas_m: self.measured[j],
                 v_mps: s.velocity_mps,
                 a_mps2: o.acceleration_mps2,

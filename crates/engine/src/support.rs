@@ -6,93 +6,14 @@
 use control::governor::GovernorReport;
 use control::{
     AnyController, ControlInput, ControlOutput, Controller, Degradation, Governor,
-    NeighbourEstimate, NeighbourView, Nnoc, PanGeometry, Pi, SensorTiming, SensorWatch, StallEvent,
-    StallWatch, Takeover, TargetStroke, Trajectory,
+    NeighbourEstimate, NeighbourView, SensorWatch, StallEvent, StallWatch, Takeover, Trajectory,
 };
 use hydraulics::Rng;
 use scenario::ValidConfig;
-use scenario::config::{ControllerKind, CooperationMode, ShearerPlan};
 
-use crate::sleep::{Asleep, SleepRule, WAKE_BAND_M};
-
-/// Build support j's controller from the config (shared with the support process).
-pub fn build_controller(config: &ValidConfig, support: usize) -> Option<AnyController> {
-    let dt = config.timing.dt_control_s;
-    // Only the paper's law couples to the previous support's plan.
-    let previous = support
-        .checked_sub(1)
-        .filter(|_| config.cooperation.mode == CooperationMode::Paper)
-        .map(|i| config.trajectory(i));
-    match config.controller.kind {
-        ControllerKind::Nnoc => Some(AnyController::Nnoc(
-            Nnoc::new(
-                config
-                    .controller
-                    .nnoc
-                    .for_sensor_delay(config.sensor.period_s, config.sensor.latency_s),
-                config.cooperation.paper_law(),
-                previous,
-                dt,
-            )
-            .on_sensor(SensorTiming::of(
-                config.sensor.period_s,
-                config.sensor.latency_s,
-                dt,
-            )),
-        )),
-        ControllerKind::Pi => Some(AnyController::Pi(Pi::new(config.controller.pi, dt))),
-        ControllerKind::TargetStroke => {
-            Some(AnyController::TargetStroke(target_stroke(config, support)))
-        }
-        ControllerKind::OpenLoop => None,
-    }
-}
-
-/// Support j's push to its target stroke: started behind the shearer (or at its plan's start
-/// on a single-push schedule), towards the given share of its plan's stroke.
-fn target_stroke(config: &ValidConfig, support: usize) -> TargetStroke {
-    let params = config.controller.target_stroke_params();
-    let n = config.face.supports;
-    let plan = config.trajectory(support);
-    let (origin_m, stroke_m, plan_start_s) = match plan {
-        Trajectory::Push {
-            origin_m,
-            stroke_m,
-            start_s,
-            ..
-        } => (origin_m, stroke_m, start_s),
-        // Validation refuses the practice on a schedule without a push.
-        _ => (plan.sample(0.0).position_m, 0.0, 0.0),
-    };
-    let start_s = match ShearerPlan::from_schedule(&config.schedule) {
-        Some(s) => params.start_s(support, n, s.first_start_s, s.interval_s(), s.speed_mps),
-        None => plan_start_s,
-    };
-    TargetStroke::new(
-        params,
-        start_s,
-        origin_m + params.target_web_fraction * stroke_m,
-        [support > 0, support + 1 < n],
-        config.timing.dt_control_s,
-    )
-}
-
-/// The conveyor as a cooperating governor sees it; none outside `governor` mode (validation
-/// makes sure that mode has a `[conveyor]`).
-fn pan_geometry(config: &ValidConfig) -> Option<PanGeometry> {
-    let chain = config
-        .conveyor
-        .filter(|_| config.cooperation.mode == CooperationMode::Governor)?;
-    Some(PanGeometry {
-        pan_length_m: chain.pan_length_m,
-        free_angle_rad: chain.joint_limit_rad(),
-        stop_stiffness_n_m_per_rad: chain.stop_stiffness_n_m_per_rad,
-        drag_limit_n: chain
-            .rated_connector_load_n
-            .zip(chain.drag_share_of_rating)
-            .map(|(rated, share)| rated * share),
-    })
-}
+use crate::build::{Renew, pan_geometry, sleep_rule};
+use crate::shield::{CycleStep, ShieldCycle, ShieldRule};
+use crate::sleep::{Asleep, SleepRule};
 
 /// What a tick's step says besides the output.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -146,28 +67,24 @@ pub struct SupportLogic {
     asleep: Option<Asleep>,
     /// The bend its governor estimated last, rad: what it publishes while asleep.
     last_bend: Option<f64>,
-}
-
-/// Support j's sleep between pushes, where the economy holds rams at rest: a metering controller
-/// (today's practice keeps its own state machine awake) on a link without injected losses.
-fn sleep_rule(config: &ValidConfig, support: usize) -> Option<SleepRule> {
-    config.economy.rest_params()?;
-    let metering = matches!(
-        config.controller.kind,
-        ControllerKind::Nnoc | ControllerKind::Pi
-    );
-    (metering && config.link_loss(support) == 0.0).then(|| SleepRule {
-        band_m: WAKE_BAND_M,
-        dt_s: config.timing.dt_control_s,
-        bend_limit_rad: config.conveyor.map(|c| 0.5 * c.joint_limit_rad()),
-    })
+    /// On a face of many shears: the rule and the support's place in it.
+    shields: Option<(ShieldRule, ShieldCycle)>,
+    /// The face computer's correction of the next push, m (`alignment.mode = "offsets"`).
+    alignment_m: f64,
+    /// What a new pass builds its governor, watch and stall watch from.
+    renew: Renew,
 }
 
 impl SupportLogic {
     pub fn new(config: &ValidConfig, support: usize, controller: AnyController) -> Self {
         let plan = config.trajectory(support);
         let n = config.face.supports;
+        let shields = ShieldRule::of(config, support).map(|r| (r, ShieldCycle::new()));
+        let renew = Renew::of(config);
         Self {
+            shields,
+            alignment_m: 0.0,
+            renew,
             support,
             controller,
             watch: SensorWatch::new(
@@ -220,17 +137,52 @@ impl SupportLogic {
     /// rest, and catches up with the plan; otherwise it is still moving as planned and the
     /// plan goes on. Either way the command blends from the plant's last valid one.
     pub fn take_over(&mut self, joining: &Joining) {
+        let measured_m = self.pan_of(joining.measured_position_m);
         if joining.missed_ticks > MOVING_GAP_TICKS {
-            self.governor
-                .reanchor(joining.t_s, joining.measured_position_m);
+            self.governor.reanchor(joining.t_s, measured_m);
         }
         let reference = self.governor.peek(joining.t_s);
         self.controller.resume(&Takeover {
             reference,
-            measured_position_m: joining.measured_position_m,
+            measured_position_m: measured_m,
             last_command_v: joining.last_command_v,
             blend_ticks: self.resume_blend_ticks,
         });
+    }
+
+    /// The face computer's correction of the next push, m, as the plant passes it on.
+    pub fn set_alignment(&mut self, correction_m: f64) {
+        self.alignment_m = correction_m;
+    }
+
+    /// Its place in the shears (None on a face of one push), for its checkpoint.
+    pub fn cycle(&self) -> Option<ShieldCycle> {
+        self.shields.as_ref().map(|(_, c)| *c)
+    }
+
+    /// Resume its place in the shears from a checkpoint; its plan is pass `cycle.pass`'s, from
+    /// the pan it reckons at the checkpoint to the target it then had.
+    pub fn restore_cycle(&mut self, cycle: ShieldCycle, plan: Option<Trajectory>) {
+        if let Some((_, c)) = &mut self.shields {
+            *c = cycle;
+            if let Some(plan) = plan {
+                self.renew_plan(plan, cycle.pass);
+            }
+        }
+    }
+
+    /// Its plan as it stands (what a checkpoint keeps besides the controller).
+    pub fn plan(&self) -> Trajectory {
+        *self.governor.plan()
+    }
+
+    /// A stroke as a pan position: the support's own base plus the stroke (the stroke itself on
+    /// a face of one push).
+    fn pan_of(&self, stroke_m: f64) -> f64 {
+        match &self.shields {
+            Some((_, cycle)) => cycle.pan_m(stroke_m),
+            None => stroke_m,
+        }
     }
 
     /// Tick k at t_k with this tick's reading and the neighbours' (previous, next) estimates
@@ -239,9 +191,13 @@ impl SupportLogic {
         &mut self,
         tick: u64,
         t_s: f64,
-        measured_position_m: f64,
+        measured_stroke_m: f64,
         mut neighbours: [Option<NeighbourEstimate>; 2],
     ) -> (ControlOutput, StepReport) {
+        if let Some(advancing) = self.shear_cycle(t_s, measured_stroke_m, &neighbours) {
+            return advancing;
+        }
+        let measured_position_m = self.pan_of(measured_stroke_m);
         if let Some(rule) = self.sleep
             && let Some(asleep) = self.sleep_or_wake(rule, t_s, measured_position_m, &neighbours)
         {
@@ -334,6 +290,91 @@ impl SupportLogic {
                 left_behind,
             },
         )
+    }
+
+    /// The shears' part of a tick: a new pass's plan when it begins, the advance after the
+    /// push. Some(output) while the advance drives the valve; None when the controller steps.
+    fn shear_cycle(
+        &mut self,
+        t_s: f64,
+        stroke_m: f64,
+        neighbours: &[Option<NeighbourEstimate>; 2],
+    ) -> Option<(ControlOutput, StepReport)> {
+        let (rule, cycle) = self.shields.as_ref()?;
+        if cycle.next_pass_due(rule, t_s) && stroke_m.is_finite() {
+            let mut next = *cycle;
+            next.begin_pass();
+            let pan = next.pan_m(stroke_m);
+            let target = rule.target_m(next.base_m, pan, self.alignment_m, neighbours);
+            let plan = rule.push(next.pass, pan, target);
+            if let Some((_, c)) = &mut self.shields {
+                *c = next;
+            }
+            self.renew_plan(plan, next.pass);
+            let reference = self.governor.plan().sample(t_s);
+            self.controller.resume(&Takeover {
+                reference,
+                measured_position_m: pan,
+                last_command_v: 0.0,
+                blend_ticks: 0,
+            });
+        }
+        let push_done = self.push_done();
+        let (rule, cycle) = self.shields.as_mut()?;
+        cycle.maybe_finish_push(rule, t_s, push_done);
+        match cycle.step(rule, t_s, stroke_m) {
+            CycleStep::Control => None,
+            CycleStep::TakeOver => {
+                let pan = cycle.pan_m(stroke_m);
+                let reference = self.governor.plan().sample(t_s);
+                self.controller.resume(&Takeover {
+                    reference,
+                    measured_position_m: pan,
+                    last_command_v: 0.0,
+                    blend_ticks: 0,
+                });
+                None
+            }
+            CycleStep::Advance { command_v, lowered } => {
+                let out = ControlOutput {
+                    command_v,
+                    active: false,
+                    saturated: false,
+                    lowered,
+                    reference_m: None,
+                    ..self.last_output
+                };
+                self.last_output = out;
+                Some((out, self.asleep_step(t_s).1))
+            }
+        }
+    }
+
+    /// The pass's push is over: today's practice has ended it, or the reference has reached
+    /// the plan's end.
+    fn push_done(&self) -> bool {
+        match &self.controller {
+            AnyController::TargetStroke(ts) => !matches!(
+                ts.phase(),
+                control::PushPhase::Waiting | control::PushPhase::Pushing
+            ),
+            _ => {
+                let (_, end_s) = self.governor.plan().error_window_s(0.0);
+                self.governor.plan_time_s() >= end_s && !self.stall.is_stalled()
+            }
+        }
+    }
+
+    /// A new push: the governor, the sensor watch and the stall watch start afresh on it, and
+    /// today's practice is built on it.
+    fn renew_plan(&mut self, plan: Trajectory, pass: u32) {
+        let r = &self.renew;
+        self.governor = r.governor(plan);
+        self.watch = r.watch(plan);
+        self.stall = r.stall();
+        if let Some(practice) = r.practice(self.support, plan, pass) {
+            self.controller = AnyController::TargetStroke(practice);
+        }
     }
 
     /// Asleep this tick: what it publishes, held. Falls asleep where nothing is left to do at

@@ -18,6 +18,8 @@ pub struct TickInput<'a> {
     pub tick: u64,
     pub t_s: f64,
     pub measurements: &'a [f64],
+    /// The face computer's correction of each support's next push, m (empty: none).
+    pub alignment_m: &'a [f64],
 }
 
 /// Where a tick's commands come from: controllers in this process, an open-loop table, or

@@ -13,6 +13,7 @@ use crate::coupling::CouplingParams;
 use crate::cylinder::{CylinderLoad, CylinderParams, CylinderRates, CylinderState};
 use crate::disturbance::{CylinderDisturbance, Phasor};
 use crate::rest::{RestParams, RestWatch};
+use crate::shield::{ShieldParams, Shields};
 use crate::stage::{self, AuxRates, Model};
 pub use crate::state::{AuxState, CylinderObservation, FaceState, PlantParts, Supply};
 use crate::valve::OnOffPilot;
@@ -33,6 +34,10 @@ pub enum FaceError {
     BadTimeStep { dt_control_s: f64, substeps: u32 },
     #[error("a face has either the dead-zone coupling or the pan chain, not both")]
     TwoCouplings,
+    #[error(
+        "shields advance only on a full-scale face (a valve as built, push resistance, a pan chain or a supply)"
+    )]
+    ShieldsOnPaperFace,
     #[error(
         "rams at rest can be held only on a full-scale face (a valve as built, push resistance, a pan chain or a supply)"
     )]
@@ -236,6 +241,62 @@ impl Face {
             *r = RestWatch::new(r.params(), n, self.dt_control_s);
         }
         Ok(())
+    }
+
+    /// Put shields behind the rams (a face of many shears: module `shield`), set on a straight
+    /// base line at 0. Only on a full-scale face; call after [`Self::with_parts`].
+    pub fn with_shields(mut self, params: ShieldParams) -> Result<Self, FaceError> {
+        if !self.model.full_scale {
+            return Err(FaceError::ShieldsOnPaperFace);
+        }
+        let lowest = -self.model.params[0].half_stroke_m;
+        self.model.shields = Some(Shields::new(params, self.len(), lowest));
+        Ok(self)
+    }
+
+    pub fn shields(&self) -> Option<&Shields> {
+        self.model.shields.as_ref()
+    }
+
+    /// Lower shield i or set it (nothing without shields). Setting it, the ram's chambers
+    /// are relieved to the balance of a ram at rest: the valve floats the ram while the legs
+    /// set, so the pull's pressure, trapped against the floor, does not drag the pan back
+    /// towards the shield (docs/shears.md states this assumption).
+    pub fn set_lowered(&mut self, i: usize, lowered: bool) {
+        let ram = self.state.cylinders[i];
+        let Some(sh) = &mut self.model.shields else {
+            return;
+        };
+        if sh.is_lowered(i) && !lowered {
+            let rest = self.model.params[i].balanced_state(ram.position_m);
+            self.state.cylinders[i] = CylinderState {
+                velocity_mps: 0.0,
+                ..rest
+            };
+        }
+        sh.set_lowered(i, lowered, ram.position_m);
+    }
+
+    /// The stroke at which ram i's advance meets its floor, m (nothing without shields).
+    pub fn set_binding_stroke(&mut self, i: usize, stroke_m: f64) {
+        if let Some(sh) = &mut self.model.shields {
+            sh.set_binding_stroke(i, stroke_m);
+        }
+    }
+
+    /// Where pan i stands, m: the ram's stroke without shields.
+    pub fn pan_m(&self, i: usize) -> f64 {
+        let y = self.state.cylinders[i].position_m;
+        self.model.shields.as_ref().map_or(y, |sh| sh.pan_m(i, y))
+    }
+
+    /// Where shield i's base stands, m: 0 without shields.
+    pub fn base_m(&self, i: usize) -> f64 {
+        let y = self.state.cylinders[i].position_m;
+        self.model
+            .shields
+            .as_ref()
+            .map_or(0.0, |sh| sh.base_m(i, y))
     }
 
     /// The pan chain, when the face has one.

@@ -122,12 +122,22 @@ impl Face {
             &mut rates,
             &mut aux_rates,
         );
-        let accelerations: Vec<f64> = rates.iter().map(|r| r.acceleration_mps2).collect();
+        let mut accelerations: Vec<f64> = rates.iter().map(|r| r.acceleration_mps2).collect();
         let mut coupling_rates = vec![0.0; n];
         let mut bends = vec![0.0; n];
+        let pans = model.shields.as_ref().map(|sh| {
+            // A lowered shield's pan stands still.
+            for (i, a) in accelerations.iter_mut().enumerate() {
+                if sh.is_lowered(i) {
+                    *a = 0.0;
+                }
+            }
+            sh.pans(states)
+        });
+        let chain_states = pans.as_deref().unwrap_or(states);
         if let Some(chain) = &model.parts.chain {
-            chain.force_rates(states, &accelerations, &mut coupling_rates);
-            chain.bends(states, &mut bends);
+            chain.force_rates(chain_states, &accelerations, &mut coupling_rates);
+            chain.bends(chain_states, &mut bends);
         } else if model.coupling.is_active() {
             for i in 1..n {
                 let (a, b) = (&states[i], &states[i - 1]);

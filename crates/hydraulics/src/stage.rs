@@ -14,6 +14,7 @@
 use crate::coupling::CouplingParams;
 use crate::cylinder::{CylinderLoad, CylinderParams, CylinderRates, CylinderState};
 use crate::disturbance::Phasor;
+use crate::shield::Shields;
 use crate::state::{AuxState, FaceState, PlantParts};
 
 /// Time derivative of an [`AuxState`].
@@ -36,6 +37,8 @@ pub(crate) struct Model {
     pub full_scale: bool,
     /// 1/m of each cylinder (the full-scale path multiplies).
     pub inv_mass: Vec<f64>,
+    /// The shields behind the rams, on a face of many shears (module `shield`).
+    pub shields: Option<Shields>,
 }
 
 impl Model {
@@ -47,6 +50,7 @@ impl Model {
             supply_ratio: Vec::new(),
             full_scale: false,
             inv_mass: Vec::new(),
+            shields: None,
         }
     }
 
@@ -130,9 +134,11 @@ impl Model {
         out_aux: &mut [AuxRates],
     ) -> f64 {
         let states = &state.cylinders;
-        match &self.parts.chain {
-            Some(chain) => chain.forces_at(states, awake, node_forces),
-            None => self.coupling_forces(states, node_forces),
+        let shields = self.shields.as_ref();
+        match (&self.parts.chain, shields) {
+            (Some(chain), Some(sh)) => chain.forces_at(&sh.pans(states), awake, node_forces),
+            (Some(chain), None) => chain.forces_at(states, awake, node_forces),
+            (None, _) => self.coupling_forces(states, node_forces),
         }
         let valve = &self.parts.valve;
         let supply = self.parts.supply.as_ref();
@@ -149,9 +155,14 @@ impl Model {
             };
             let (q1, q2) = p.valve_flows_from_m3_s(opening, supply_pa, s);
             let (q1, q2) = valve.limit_flows(q1, q2);
-            let mut force = loads[i].force_n - node_forces[i];
+            let lowered = shields.filter(|sh| sh.is_lowered(i));
+            let (mut force, inv_mass) = match lowered {
+                // The shield slides under its held pan: no pan load on the ram.
+                Some(sh) => (sh.lowered_force_n(i, s), sh.inv_mass()),
+                None => (loads[i].force_n - node_forces[i], self.inv_mass[i]),
+            };
             let mut bristle_rate = 0.0;
-            if let Some(r) = self.parts.resistance.get(i) {
+            if let Some(r) = self.parts.resistance.get(i).filter(|_| lowered.is_none()) {
                 let rr = r.rates(s.velocity_mps, s.position_m, x.bristle_m);
                 force -= rr.force_n;
                 bristle_rate = rr.bristle_rate_mps;
@@ -160,7 +171,7 @@ impl Model {
                 force_n: force,
                 ..loads[i]
             };
-            out[i] = ram_rates(p, self.inv_mass[i], s, q1, q2, &load);
+            out[i] = ram_rates(p, inv_mass, s, q1, q2, &load);
             let (spool_v_s, spool_accel_v_s2) =
                 valve.spool_rates(commands_v[i], x.spool_v, x.spool_rate_v_s);
             out_aux[i] = AuxRates {

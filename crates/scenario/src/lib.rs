@@ -6,6 +6,7 @@
 //! files.
 
 pub mod config;
+pub mod floor;
 pub mod input;
 pub mod metrics;
 pub mod presets;

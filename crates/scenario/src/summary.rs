@@ -41,6 +41,9 @@ pub struct Summary {
     /// its valve the plan needs.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub push_margins: Option<MarginsSummary>,
+    /// A face of many shears: one record per pass, and what they add up to.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub passes: Option<crate::metrics::passes::PassesSummary>,
 }
 
 /// A ram's push margins with their shares, as summary.json gives them.

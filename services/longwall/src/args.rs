@@ -8,7 +8,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use runtime::plant::Mode;
 use scenario::config::{
-    ControllerKind, CooperationMode, RestMode, Schedule, StartKind, TuningName,
+    AlignmentMode, ControllerKind, CooperationMode, RestMode, Schedule, StartKind, TuningName,
 };
 use scenario::{Config, InputTable, ValidConfig, presets};
 
@@ -44,6 +44,16 @@ pub enum EconomyArg {
     Off,
     /// Rams at rest behind closed valves held, idle supports asleep (an approximation).
     Hold,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum AlignmentArg {
+    /// Every push a full web to the target stroke.
+    None,
+    /// The face computer's corrections from an inertial unit's face line.
+    Offsets,
+    /// Each support aims one web ahead of its own and its neighbours' pans.
+    Neighbours,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -110,6 +120,15 @@ pub struct ScenarioFlags {
     /// full-scale presets, off on the paper's]
     #[arg(long, value_enum)]
     pub economy: Option<EconomyArg>,
+    /// Passes of the shearer, cut in both directions, the shields advancing after each push
+    /// (adds a default [advance] if the config has none); the run lasts the passes unless
+    /// --duration says otherwise [default: the config's; 1 in every preset]
+    #[arg(long, allow_negative_numbers = true)]
+    pub passes: Option<u32>,
+    /// How the face is kept straight from pass to pass (`alignment.mode`; adds [alignment])
+    /// [default: the config's; none]
+    #[arg(long, value_enum)]
+    pub alignment: Option<AlignmentArg>,
     /// Record every K-th tick in trace.csv [default: the config's]
     #[arg(long, allow_negative_numbers = true)]
     pub record_every: Option<u64>,
@@ -304,7 +323,37 @@ pub fn apply_flags(mut config: Config, args: &ScenarioFlags) -> Result<Config> {
             .faults
             .push(scenario::config::FaultSpec::parse(spec)?);
     }
+    apply_shears(&mut config, args);
     Ok(config)
+}
+
+/// `--passes` and `--alignment`; and a run of passes lasts them all unless `--duration` says
+/// otherwise (also when `--supports` changed the pass's length).
+fn apply_shears(config: &mut Config, args: &ScenarioFlags) {
+    if let Some(k) = args.passes {
+        if let Schedule::Shearer { passes, .. } = &mut config.schedule {
+            *passes = k;
+        }
+        config.advance.get_or_insert_with(Default::default);
+    }
+    if let Some(mode) = args.alignment {
+        let a = config.alignment.get_or_insert_with(Default::default);
+        a.mode = match mode {
+            AlignmentArg::None => AlignmentMode::None,
+            AlignmentArg::Offsets => AlignmentMode::Offsets,
+            AlignmentArg::Neighbours => AlignmentMode::Neighbours,
+        };
+    }
+    let resized = args.passes.is_some() || args.supports.is_some();
+    if let (true, None, Some(advance), Some(plan)) = (
+        resized,
+        args.duration,
+        &config.advance,
+        scenario::config::ShearerPlan::from_schedule(&config.schedule),
+    ) {
+        let period = plan.pass_period_s(config.face.supports, advance.allowance_s);
+        config.timing.duration_s = f64::from(plan.passes.max(1)) * period;
+    }
 }
 
 /// The open-loop command table of `--input`, checked against the config.

@@ -90,5 +90,6 @@ pub fn simulate(
         Faults::default(),
     );
     rundir::write_summary(dir, &summary)?;
+    rundir::write_passes(dir, &engine)?;
     Ok(summary)
 }

@@ -120,6 +120,9 @@ pub fn result_table(s: &Summary) -> String {
         }
         let _ = writeln!(out, "{}", force_line(f));
     }
+    if let Some(p) = &s.passes {
+        let _ = writeln!(out, "{}", passes_line(p));
+    }
     if let Some(line) = faults_line(&s.faults) {
         let _ = writeln!(out, "{line}");
     }
@@ -204,6 +207,22 @@ fn force_line(f: &scenario::metrics::FaceMetrics) -> String {
         "force: largest {}, p99 {}, {rated}; short of target {short}{final_error}",
         newtons(f.max_connector_force_n),
         newtons(f.connector_force_p99_n)
+    )
+}
+
+/// A face of many shears: its straightness over the passes.
+fn passes_line(p: &scenario::metrics::passes::PassesSummary) -> String {
+    let last = p.records.last();
+    format!(
+        "passes: {} recorded; pan line range final {:.1} mm (rms {:.1}), worst {:.1} mm, trend {:+.2} mm/pass; shield line final {:.1} mm; web spread last {:.1} mm; largest force {}",
+        p.records.len(),
+        p.pan_range_final_mm,
+        last.map_or(0.0, |r| r.pan.rms_mm),
+        p.pan_range_worst_mm,
+        p.pan_range_trend_mm_per_pass,
+        p.shield_range_final_mm,
+        last.map_or(0.0, |r| r.web_spread_mm),
+        newtons(p.max_connector_force_n)
     )
 }
 

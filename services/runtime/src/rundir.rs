@@ -6,6 +6,7 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
+use scenario::metrics::passes::PassesSummary;
 use sha2::{Digest, Sha256};
 
 /// What a run directory holds (besides what a user put there): a directory with any of these is
@@ -189,7 +190,39 @@ pub fn summary(
         runtime,
         saturation_pct: metrics.saturation_pct(),
         push_margins: scenario::presets::push_margins(config, 0, 0.0).map(Into::into),
+        passes: config
+            .advance
+            .as_ref()
+            .map(|_| PassesSummary::of(engine.pass_records().to_vec())),
     }
+}
+
+/// passes.csv of a face of many shears: each support's pan, shield base and web cut at the end
+/// of each pass, mm (nothing without `[advance]`).
+pub fn write_passes(dir: &Path, engine: &engine::Engine) -> Result<()> {
+    let lines = engine.pass_lines();
+    if lines.is_empty() {
+        return Ok(());
+    }
+    let mut text = String::from("pass,support,pan_mm,shield_mm,web_mm\n");
+    for line in lines {
+        for (j, ((pan, base), web)) in line
+            .pans_m
+            .iter()
+            .zip(&line.bases_m)
+            .zip(&line.webs_m)
+            .enumerate()
+        {
+            text.push_str(&format!(
+                "{},{j},{:.4},{:.4},{:.4}\n",
+                line.pass,
+                pan * 1e3,
+                base * 1e3,
+                web * 1e3
+            ));
+        }
+    }
+    write_text(dir, "passes.csv", &text)
 }
 
 /// Write summary.json (its one writer is the process that ran the face: `sim` or the plant).

@@ -113,6 +113,11 @@ impl Governor {
         &self.plan
     }
 
+    /// τ: where on its plan the reference stands, s.
+    pub fn plan_time_s(&self) -> f64 {
+        self.plan_time_s
+    }
+
     /// A support about to sleep between pushes (economy `rest = "hold"`): true when nothing
     /// shapes its plan any more (the plan at its own time, or cooperating at full progress
     /// within a microsecond of it), which is then made exact: the governor stands at the fixed

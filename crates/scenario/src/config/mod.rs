@@ -16,9 +16,11 @@ mod overrides;
 mod schema;
 mod sections;
 mod shearer;
+mod shears;
 mod valid;
 mod validate;
 mod validate_controller;
+mod validate_shears;
 
 pub use cooperation::{CooperationConfig, CooperationMode};
 pub use economy::{EconomyConfig, RestMode};
@@ -32,6 +34,9 @@ pub use sections::{
     Record, RuntimeConfig, Schedule, Start, StartKind, Timing, TuningName,
 };
 pub use shearer::ShearerPlan;
+pub use shears::{
+    AdvanceConfig, AlignmentConfig, AlignmentMode, FloorConfig, FloorKind, FloorZone, GRAVITY_MPS2,
+};
 pub use valid::ValidConfig;
 
 #[cfg(test)]

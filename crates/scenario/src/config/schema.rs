@@ -16,6 +16,7 @@ use super::sections::{
     ControllerConfig, ControllerKind, DisturbanceConfig, FaceConfig, Record, RuntimeConfig,
     Schedule, Start, Timing, TuningName,
 };
+use super::shears::{AdvanceConfig, AlignmentConfig};
 
 /// A whole run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -55,6 +56,13 @@ pub struct Config {
     /// What a step may leave out (absent: nothing).
     #[serde(default, skip_serializing_if = "EconomyConfig::is_off")]
     pub economy: EconomyConfig,
+    /// The shields' advance after their pushes, and the floor they advance on (absent: one
+    /// push from a perfect start, no advance).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub advance: Option<AdvanceConfig>,
+    /// How the face is kept straight from pass to pass (absent: it is not).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub alignment: Option<AlignmentConfig>,
     /// Supports that differ from the face-wide values; later tables win.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub overrides: Vec<Override>,

@@ -113,7 +113,20 @@ pub enum Schedule {
         first_start_s: f64,
         /// Time after the last push ends that the run goes on, s.
         settle_s: f64,
+        /// Passes of the shearer (> 0): it cuts in both directions, so pass p runs from
+        /// support 0 when p is even and from the last support when p is odd. More than one
+        /// needs `[advance]`. Left out of a printed config at 1.
+        #[serde(default = "one_pass", skip_serializing_if = "is_one_pass")]
+        passes: u32,
     },
+}
+
+fn one_pass() -> u32 {
+    1
+}
+
+fn is_one_pass(p: &u32) -> bool {
+    *p == 1
 }
 
 /// How a `push` schedule's reference moves from the origin to the stroke.

@@ -28,6 +28,8 @@ pub struct ShearerPlan {
     pub pitch_m: f64,
     pub first_start_s: f64,
     pub settle_s: f64,
+    /// Passes of the shearer, cut in both directions (pass p from support 0 when p is even).
+    pub passes: u32,
 }
 
 impl ShearerPlan {
@@ -41,6 +43,7 @@ impl ShearerPlan {
                 support_pitch_m,
                 first_start_s,
                 settle_s,
+                passes,
             } => Some(Self {
                 web_m,
                 speed_mps: shearer_speed_m_per_min / 60.0,
@@ -48,6 +51,7 @@ impl ShearerPlan {
                 pitch_m: support_pitch_m,
                 first_start_s,
                 settle_s,
+                passes,
             }),
             Schedule::Sine { .. } | Schedule::Push { .. } => None,
         }
@@ -69,6 +73,43 @@ impl ShearerPlan {
             origin_m,
             stroke_m: self.web_m,
             start_s: self.first_start_s + support as f64 * self.interval_s(),
+            duration_s: self.push_duration_s(),
+        }
+    }
+
+    /// One pass of N supports with `advance_s` kept for the shields' advances (0 without
+    /// `[advance]`), s: pass p runs over [p·T, (p+1)·T).
+    pub fn pass_period_s(&self, supports: usize, advance_s: f64) -> f64 {
+        self.natural_duration_s(supports) + advance_s
+    }
+
+    /// Where support j is in pass p's order: the shearer cuts from support 0 on even passes
+    /// and from support N−1 on odd ones (it cuts in both directions: no clean-up run).
+    pub fn order_in_pass(pass: u32, support: usize, supports: usize) -> usize {
+        if pass.is_multiple_of(2) {
+            support
+        } else {
+            supports - 1 - support
+        }
+    }
+
+    /// Support j's push in pass p from `origin_m` by `stroke_m`, in a pass of `period_s`.
+    pub fn pass_push(
+        &self,
+        pass: u32,
+        support: usize,
+        supports: usize,
+        period_s: f64,
+        origin_m: f64,
+        stroke_m: f64,
+    ) -> Trajectory {
+        let order = Self::order_in_pass(pass, support, supports);
+        Trajectory::Push {
+            origin_m,
+            stroke_m,
+            start_s: f64::from(pass) * period_s
+                + self.first_start_s
+                + order as f64 * self.interval_s(),
             duration_s: self.push_duration_s(),
         }
     }

@@ -135,22 +135,9 @@ impl ValidConfig {
                     (PushProfile::Trapezoid, None) => smooth,
                 }
             }
-            Schedule::Shearer {
-                web_m,
-                shearer_speed_m_per_min,
-                snake_length_m,
-                support_pitch_m,
-                first_start_s,
-                settle_s,
-            } => ShearerPlan {
-                web_m,
-                speed_mps: shearer_speed_m_per_min / 60.0,
-                snake_length_m,
-                pitch_m: support_pitch_m,
-                first_start_s,
-                settle_s,
-            }
-            .trajectory(self.start.position_m, support),
+            Schedule::Shearer { .. } => ShearerPlan::from_schedule(&self.schedule)
+                .expect("a shearer schedule has a plan")
+                .trajectory(self.start.position_m, support),
         }
     }
 
@@ -266,6 +253,43 @@ impl ValidConfig {
         hydraulics::Rng::for_stream(self.seed, STREAM_LINKS + support as u64)
     }
 
+    /// The shearer's plan, on a shearer schedule.
+    pub fn shearer(&self) -> Option<ShearerPlan> {
+        ShearerPlan::from_schedule(&self.schedule)
+    }
+
+    /// Passes of the run (1 unless a shearer schedule says more).
+    pub fn passes(&self) -> u32 {
+        self.shearer().map_or(1, |s| s.passes)
+    }
+
+    /// The length of one pass with its advances, s (None without a shearer).
+    pub fn pass_period_s(&self) -> Option<f64> {
+        let plan = self.shearer()?;
+        let advance = self.advance.as_ref().map_or(0.0, |a| a.allowance_s);
+        Some(plan.pass_period_s(self.face.supports, advance))
+    }
+
+    /// The pass that time t belongs to (0 without passes).
+    pub fn pass_at(&self, t_s: f64) -> u32 {
+        match (self.advance.as_ref(), self.pass_period_s()) {
+            (Some(_), Some(period)) => {
+                ((t_s / period).floor().max(0.0) as u32).min(self.passes() - 1)
+            }
+            _ => 0,
+        }
+    }
+
+    /// The floor field's stream.
+    pub fn floor_rng(&self) -> hydraulics::Rng {
+        hydraulics::Rng::for_stream(self.seed, STREAM_FLOOR)
+    }
+
+    /// The inertial unit's error stream of pass p's measurement.
+    pub fn ins_rng(&self, pass: u32) -> hydraulics::Rng {
+        hydraulics::Rng::for_stream(self.seed, STREAM_INS + u64::from(pass))
+    }
+
     /// The sensor noise stream of support j.
     pub fn sensor_rng(&self, support: usize) -> hydraulics::Rng {
         hydraulics::Rng::for_stream(self.seed, STREAM_SENSOR + support as u64)
@@ -277,6 +301,8 @@ impl ValidConfig {
     }
 }
 
+const STREAM_FLOOR: u64 = 0xF100_0000_0000;
+const STREAM_INS: u64 = 0x1245_0000_0000;
 const STREAM_SENSOR: u64 = 0x5E45_0000_0000;
 const STREAM_LOADS: u64 = 0x10AD_0000_0000;
 const STREAM_LINKS: u64 = 0x1111_0000_0000;

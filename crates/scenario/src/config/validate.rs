@@ -20,6 +20,7 @@ impl Config {
         // The full-scale sections before the schedule: a shearer is planned against the chain.
         super::full_scale::check(c)?;
         check_schedule(c)?;
+        super::validate_shears::check(c)?;
         check_disturbance(c)?;
         super::validate_controller::check_controller(c)?;
         check_runtime(c)?;

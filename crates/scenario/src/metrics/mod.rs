@@ -2,6 +2,7 @@
 //! observers' estimation errors, and the face metrics of the README, accumulated tick by tick.
 
 mod connector;
+pub mod passes;
 
 use control::Trajectory;
 use serde::{Deserialize, Serialize};

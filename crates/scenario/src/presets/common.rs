@@ -87,6 +87,8 @@ pub(crate) fn base(preset: &str, supports: usize, schedule: Schedule) -> Config 
         resistance: None,
         conveyor: None,
         supply: None,
+        advance: None,
+        alignment: None,
         overrides: Vec::new(),
         faults: Vec::new(),
         hosts: Vec::new(),

@@ -61,6 +61,7 @@ pub fn longwall() -> Config {
         support_pitch_m: 1.75,
         first_start_s: 5.0,
         settle_s: 10.0,
+        passes: 1,
     };
     let mut c = base("longwall", 150, schedule);
     c.start.kind = StartKind::Balanced;

@@ -8,7 +8,7 @@ use control::{ControlOutput, Degradation, Estimate as DomainEstimate, NeighbourE
 use super::layout::{
     Command, CommandStatus, ESTIMATE_ACTIVE, ESTIMATE_DEGRADED, ESTIMATE_DRAGGING,
     ESTIMATE_HOLDING, ESTIMATE_LEFT_BEHIND, ESTIMATE_LOAD_AT_LIMIT, ESTIMATE_LOAD_HEAVY,
-    ESTIMATE_STALLED, ESTIMATE_YIELDING, Estimate, Expect, Header, Rejected,
+    ESTIMATE_LOWERED, ESTIMATE_STALLED, ESTIMATE_YIELDING, Estimate, Expect, Header, Rejected,
 };
 
 /// Why a support is in the safe state, on the wire.
@@ -79,7 +79,8 @@ impl Command {
                 | load_flags(report.load)
                 | flag(report.dragging, ESTIMATE_DRAGGING)
                 | flag(out.left_behind, ESTIMATE_LEFT_BEHIND)
-                | flag(report.yielding, ESTIMATE_YIELDING),
+                | flag(report.yielding, ESTIMATE_YIELDING)
+                | flag(out.lowered, ESTIMATE_LOWERED),
             neighbour_stale: u32::from(neighbour_stale),
         }
     }
@@ -168,6 +169,7 @@ impl Command {
                 degraded: status == CommandStatus::Degraded,
                 stalled: self.flags & ESTIMATE_STALLED != 0,
                 left_behind: self.flags & ESTIMATE_LEFT_BEHIND != 0,
+                lowered: self.flags & ESTIMATE_LOWERED != 0,
                 reference_m: Some(self.reference_m).filter(|r| r.is_finite()),
             },
             status,

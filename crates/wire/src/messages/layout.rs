@@ -41,7 +41,7 @@ impl Header {
 /// support j reads its neighbours' estimates from entries j − 1 and j + 1 of the slice it reads
 /// anyway, so no support subscribes to another.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize)]
-#[type_name("longwall::Measurement.v4")]
+#[type_name("longwall::Measurement.v5")]
 #[repr(C)]
 pub struct Measurement {
     pub header: Header,
@@ -58,6 +58,9 @@ pub struct Measurement {
     /// The newest estimate the plant took from this support (of tick k − 1 when it answered
     /// the last tick; older when it did not, which its neighbours read as stale).
     pub previous: Estimate,
+    /// The face computer's correction of this support's next push, m (0: none; `alignment.mode
+    /// = "offsets"`, set after each pass).
+    pub alignment_m: f64,
 }
 
 /// What a support says about its command.
@@ -131,7 +134,8 @@ pub struct Estimate {
     pub plan_time_s: f64,
     /// [`ESTIMATE_ACTIVE`] | [`ESTIMATE_DEGRADED`] | [`ESTIMATE_HOLDING`] |
     /// [`ESTIMATE_STALLED`] | [`ESTIMATE_LOAD_HEAVY`] | [`ESTIMATE_LOAD_AT_LIMIT`] |
-    /// [`ESTIMATE_DRAGGING`] | [`ESTIMATE_LEFT_BEHIND`] | [`ESTIMATE_YIELDING`].
+    /// [`ESTIMATE_DRAGGING`] | [`ESTIMATE_LEFT_BEHIND`] | [`ESTIMATE_YIELDING`] |
+    /// [`ESTIMATE_LOWERED`].
     pub flags: u32,
     pub reserved: u32,
 }
@@ -159,6 +163,9 @@ pub const ESTIMATE_LEFT_BEHIND: u32 = 128;
 /// The support's governor is held by the bend around a neighbour left behind: its own
 /// neighbours go around it in turn (`control::GovernorReport::yielding`).
 pub const ESTIMATE_YIELDING: u32 = 256;
+/// The support's shield is lowered for its advance: the plant holds its pan and the ram pulls
+/// the shield (a face of many shears).
+pub const ESTIMATE_LOWERED: u32 = 512;
 
 /// Plant → monitors, once at start and kept for late subscribers: what the face is.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
@@ -196,7 +203,7 @@ impl FaceDescription {
 const _: () = {
     assert!(core::mem::size_of::<FaceDescription>() == 48);
     assert!(core::mem::size_of::<Header>() == 40);
-    assert!(core::mem::size_of::<Measurement>() == 192);
+    assert!(core::mem::size_of::<Measurement>() == 200);
     assert!(core::mem::align_of::<Measurement>() == 8);
     assert!(core::mem::size_of::<Command>() == 136);
     assert!(core::mem::align_of::<Command>() == 8);
@@ -266,6 +273,15 @@ impl Measurement {
             missed_ticks,
             has_previous: u32::from(previous.is_some()),
             previous: previous.unwrap_or(Estimate::NONE),
+            alignment_m: 0.0,
+        }
+    }
+
+    /// The same entry with the face computer's correction of the support's next push, m.
+    pub fn with_alignment(self, alignment_m: f64) -> Self {
+        Self {
+            alignment_m,
+            ..self
         }
     }
 

@@ -27,6 +27,7 @@ mod tests {
             degraded: false,
             stalled: true,
             left_behind: true,
+            lowered: true,
             reference_m: Some(0.25),
         }
     }
@@ -109,6 +110,7 @@ mod tests {
                 | ESTIMATE_DRAGGING
                 | ESTIMATE_LEFT_BEHIND
                 | ESTIMATE_YIELDING
+                | ESTIMATE_LOWERED
         );
         assert_eq!(
             (n.load, n.dragging, n.around),

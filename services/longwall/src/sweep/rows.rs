@@ -19,12 +19,16 @@ pub struct PointMetrics {
     /// Supports that declared a stall (each counted once).
     pub stalled: usize,
     pub left_behind: usize,
+    /// Many shears: the pan line's range after the last pass, its worst, its trend per pass.
+    pub pan_range_final_mm: Option<f64>,
+    pub pan_range_worst_mm: Option<f64>,
+    pub pan_range_trend_mm_per_pass: Option<f64>,
     pub wall_s: f64,
     pub config_fingerprint: String,
 }
 
 /// The metric columns, in order; the report plots the numeric ones.
-pub const METRIC_COLUMNS: [&str; 13] = [
+pub const METRIC_COLUMNS: [&str; 16] = [
     "complete",
     "pass_time_s",
     "straightness_final_mm",
@@ -36,6 +40,9 @@ pub const METRIC_COLUMNS: [&str; 13] = [
     "joint_stop_s",
     "stalled",
     "left_behind",
+    "pan_range_final_mm",
+    "pan_range_worst_mm",
+    "pan_range_trend_mm_per_pass",
     "wall_s",
     "config_fingerprint",
 ];
@@ -59,12 +66,15 @@ impl PointMetrics {
             joint_stop_s: s.face.joint_stop_s,
             stalled: stalled.len(),
             left_behind: s.faults.left_behind.len(),
+            pan_range_final_mm: s.passes.as_ref().map(|p| p.pan_range_final_mm),
+            pan_range_worst_mm: s.passes.as_ref().map(|p| p.pan_range_worst_mm),
+            pan_range_trend_mm_per_pass: s.passes.as_ref().map(|p| p.pan_range_trend_mm_per_pass),
             wall_s: s.runtime.wall_s,
             config_fingerprint: s.config_fingerprint.clone(),
         }
     }
 
-    fn cells(&self) -> [String; 13] {
+    fn cells(&self) -> [String; 16] {
         let x = |v: f64| format!("{v:.6}");
         [
             self.complete.to_string(),
@@ -78,6 +88,9 @@ impl PointMetrics {
             x(self.joint_stop_s),
             self.stalled.to_string(),
             self.left_behind.to_string(),
+            self.pan_range_final_mm.map(x).unwrap_or_default(),
+            self.pan_range_worst_mm.map(x).unwrap_or_default(),
+            self.pan_range_trend_mm_per_pass.map(x).unwrap_or_default(),
             format!("{:.3}", self.wall_s),
             self.config_fingerprint.clone(),
         ]

@@ -61,6 +61,8 @@ struct SupportSide {
     stalled: bool,
     /// ... and left behind.
     left_behind: bool,
+    /// ... that its shield was lowered: held so while it is gone.
+    lowered: bool,
     /// Real time: the newest valid command held.
     held: Option<wire::DecodedCommand>,
     /// The estimate of its newest valid command: entry j of the next slice hands it to the
@@ -253,6 +255,7 @@ impl WireSupports {
                 let left_behind = c.output.left_behind && !side.left_behind;
                 side.stalled = c.output.stalled;
                 side.left_behind = c.output.left_behind;
+                side.lowered = c.output.lowered;
                 side.live = true;
                 side.last_valid_v = c.output.command_v;
                 (
@@ -289,7 +292,11 @@ impl WireSupports {
         }
         self.faults.missed_commands += 1;
         self.faults.safe_ticks += 1;
-        ControlOutput::default()
+        // Its valve centred; a shield it had lowered stays lowered until it sets it.
+        ControlOutput {
+            lowered: side.lowered,
+            ..ControlOutput::default()
+        }
     }
 
     /// A command received: after a gap, or from a new process, the support is back (a restart,
@@ -352,6 +359,7 @@ impl Supports for WireSupports {
             tick,
             t_s,
             measurements,
+            alignment_m,
         } = input;
         let (fingerprint, run) = (self.expect.fingerprint, self.expect.run);
         let mut stamp = [wire::process::monotonic_ns(); 6];
@@ -365,6 +373,7 @@ impl Supports for WireSupports {
                 u32::try_from(missed).unwrap_or(u32::MAX),
                 sides[j].previous,
             )
+            .with_alignment(alignment_m.get(j).copied().unwrap_or(0.0))
         })?;
         let published = Instant::now();
         stamp[1] = wire::process::monotonic_ns();

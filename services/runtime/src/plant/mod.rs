@@ -285,6 +285,7 @@ impl Plant {
             summary.command = c.clone();
         }
         rundir::write_summary(out, &summary)?;
+        rundir::write_passes(out, &self.engine)?;
         tracing::info!(
             ticks,
             wall_s = outcome.wall_s,

@@ -62,6 +62,7 @@ fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 #[derive(Debug)]
 pub(super) struct Snapshot {
     pub controller: Box<control::AnyController>,
+    pub shears: Option<engine::checkpoint::SavedShears>,
     pub tick: u64,
     pub owner: Owner,
 }
@@ -84,7 +85,7 @@ impl Writer {
             }
             let mut warned = false;
             for s in rx {
-                let written = engine::checkpoint::encode(&s.controller, s.tick, s.owner)
+                let written = engine::checkpoint::encode(&s.controller, s.shears, s.tick, s.owner)
                     .map_err(|e| std::io::Error::other(e.to_string()))
                     .and_then(|bytes| write_atomically(&path, &bytes));
                 if let Err(e) = written
@@ -105,6 +106,12 @@ impl Writer {
     pub(super) fn offer(&self, snapshot: Snapshot) {
         let _ = self.tx.try_send(snapshot);
     }
+
+    /// Hand a snapshot that must not be skipped (a shield's new phase): waits for the last
+    /// one to be taken. Rare: a few per pass.
+    pub(super) fn insist(&self, snapshot: Snapshot) {
+        let _ = self.tx.send(snapshot);
+    }
 }
 
 #[cfg(test)]
@@ -124,7 +131,7 @@ mod tests {
             fingerprint: config.fingerprint(),
             run: 17,
         };
-        let good = engine::checkpoint::encode(&controller, 77, owner).expect("encode");
+        let good = engine::checkpoint::encode(&controller, None, 77, owner).expect("encode");
 
         write_atomically(&path, &good).expect("write");
         let restored = load(&path, owner, 1).expect("a good checkpoint loads");

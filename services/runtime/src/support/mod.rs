@@ -146,6 +146,8 @@ pub struct Support {
     checkpoints: Option<checkpoint::Writer>,
     stop: Arc<AtomicBool>,
     last_tick: Option<u64>,
+    /// The last tick changed the support's place in the shears.
+    cycle_changed: bool,
     // Kept for the life of the support: its ports go away with it.
     _services: FaceServices,
 }
@@ -211,11 +213,17 @@ impl Support {
             fingerprint: expect.fingerprint,
             run: expect.run,
         };
-        let controller = match path.as_deref().and_then(|p| checkpoint::load(p, owner, id)) {
+        let restored = path.as_deref().and_then(|p| checkpoint::load(p, owner, id));
+        let shears = restored.as_ref().and_then(|c| c.shears);
+        let controller = match restored {
             Some(c) => c.controller,
             None => engine::build_controller(&config, id)
                 .context("open-loop runs have no support controllers")?,
         };
+        let mut logic = SupportLogic::new(&config, id, controller);
+        if let Some(s) = shears {
+            logic.restore_cycle(s.cycle, Some(s.plan));
+        }
         let checkpoints = path
             .filter(|_| config.runtime.checkpoint_every_ticks > 0)
             .map(|p| checkpoint::Writer::spawn(p, id, realtime));
@@ -227,7 +235,7 @@ impl Support {
         );
         Ok(Some(Self {
             id,
-            logic: SupportLogic::new(&config, id, controller),
+            logic,
             config,
             expect,
             block,
@@ -236,6 +244,7 @@ impl Support {
             checkpoints,
             stop,
             last_tick: None,
+            cycle_changed: false,
             _services: services,
         }))
     }
@@ -310,7 +319,12 @@ impl Support {
             });
         }
         stamps.mark(1);
+        self.logic.set_alignment(m.alignment_m);
+        let cycle_before = self.logic.cycle().map(|c| (c.pass, c.phase));
         let (out, report) = self.logic.step(k, t, m.position_m, neighbours);
+        // A shield's new phase is saved at once: a support restarted in its advance must know
+        // where the pull began.
+        self.cycle_changed = cycle_before != self.logic.cycle().map(|c| (c.pass, c.phase));
         stamps.mark(2);
         if let Some(d) = report.newly_degraded {
             tracing::warn!(
@@ -345,18 +359,30 @@ impl Support {
         // and disk writes of N supports never land on one tick.
         let every = self.config.runtime.checkpoint_every_ticks;
         let phase = (self.id as u64 * every) / self.config.face.supports as u64;
-        if !(k + phase).is_multiple_of(every) {
+        if !(k + phase).is_multiple_of(every) && !self.cycle_changed {
             return;
         }
         let owner = Owner {
             fingerprint: self.expect.fingerprint,
             run: self.expect.run,
         };
-        writer.offer(checkpoint::Snapshot {
+        let snapshot = checkpoint::Snapshot {
             controller: Box::new(self.logic.controller().clone()),
+            shears: self
+                .logic
+                .cycle()
+                .map(|cycle| engine::checkpoint::SavedShears {
+                    cycle,
+                    plan: self.logic.plan(),
+                }),
             tick: k,
             owner,
-        });
+        };
+        if self.cycle_changed {
+            writer.insist(snapshot);
+        } else {
+            writer.offer(snapshot);
+        }
     }
 
     /// Leave the face in the safe state: valve centred, said on the command service (the plant

@@ -10,6 +10,7 @@ mod charts;
 mod face;
 mod load;
 mod page;
+mod passes;
 pub mod sweep;
 
 use std::fmt::Write as _;
@@ -268,6 +269,7 @@ pub fn run(dirs: &[PathBuf]) -> Result<ExitCode> {
         s.config_fingerprint,
         &s.trace_sha256[..16.min(s.trace_sha256.len())]
     );
+    passes::section(&mut page, &runs, out)?;
     page.html
         .push_str("<h2>Tracking errors (Eqs. 29–31)</h2>\n");
     page.html.push_str(&table(&runs));

@@ -11,8 +11,16 @@ use super::charts::{Series, chart};
 use super::page::escape;
 
 /// The metrics plotted against every key: (column, axis label).
-const PLOTTED: [(&str, &str); 5] = [
+const PLOTTED: [(&str, &str); 7] = [
     ("straightness_final_mm", "final straightness (mm)"),
+    (
+        "pan_range_final_mm",
+        "pan line range after the last pass (mm)",
+    ),
+    (
+        "pan_range_trend_mm_per_pass",
+        "pan line range's trend (mm per pass)",
+    ),
     ("mean_ae_mm", "mean Ae (mm)"),
     ("max_connector_force_kn", "largest connector force (kN)"),
     ("pass_time_s", "pass time (s)"),

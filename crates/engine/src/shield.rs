@@ -1,0 +1,295 @@
+//! A support's own side of many shears: the pass it is in, its shield's base as it reckons it
+//! from its own strokes, and the advance after its push (lower, pull, set).
+//!
+//! The support measures only its ram's stroke y. It keeps its base b̂ and works in pan
+//! coordinates, p̂ = b̂ + y, so that its plan, its governor and what it publishes are the pan
+//! line's. When a pull ends, b̂ grows by the stroke the pull took in: the shield came up that
+//! far under its held pan. So b̂ carries the sensor's error of two readings per pass, no more.
+//!
+//! Each pass p begins at p·T (T: the pass period). The push's target is, by alignment mode
+//! (docs/shears.md, "Alignment"):
+//! ```text
+//! none        p̂* = b̂ + y₀ + W                     (a full web to the target stroke)
+//! offsets     p̂* = b̂ + y₀ + W + c_j               (c_j from the face computer)
+//! neighbours  p̂* = p̂ + W + clamp(g (p̄ − p̂))      (p̄: mean of own and neighbours' p̂)
+//! ```
+//! with y₀ the stroke a pass starts from and W the web; every correction within ±c_max, and
+//! the stroke within the ram's travel.
+
+use control::{NeighbourEstimate, Trajectory};
+use scenario::ValidConfig;
+use scenario::config::{AdvanceConfig, AlignmentConfig, AlignmentMode, ShearerPlan};
+use serde::{Deserialize, Serialize};
+
+/// A stroke that fell by less than this made no progress, m.
+const PROGRESS_M: f64 = 1e-3;
+/// How far inside its travel a target stroke stays, m.
+const TRAVEL_MARGIN_M: f64 = 5e-3;
+
+/// What a support knows of the shears from its config.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShieldRule {
+    support: usize,
+    supports: usize,
+    plan: ShearerPlan,
+    passes: u32,
+    period_s: f64,
+    /// When a pass's pushes are over and its advances must begin, from the pass's start, s.
+    advance_by_s: f64,
+    advance: AdvanceConfig,
+    alignment: AlignmentConfig,
+    /// y₀ and the ram's travel, m.
+    start_stroke_m: f64,
+    half_stroke_m: f64,
+    pull_command_v: f64,
+}
+
+impl ShieldRule {
+    /// Support j's rule on a face with `[advance]` (None without).
+    pub fn of(config: &ValidConfig, support: usize) -> Option<Self> {
+        let advance = config.advance.clone()?;
+        let plan = config.shearer()?;
+        let n = config.face.supports;
+        Some(Self {
+            support,
+            supports: n,
+            plan,
+            passes: plan.passes,
+            period_s: config.pass_period_s()?,
+            advance_by_s: plan.natural_duration_s(n),
+            advance,
+            alignment: config.alignment.unwrap_or_default(),
+            start_stroke_m: config.start.position_m,
+            half_stroke_m: config.cylinder.half_stroke_m,
+            pull_command_v: -config.command_limit_v(),
+        })
+    }
+
+    /// The plan of pass p from pan `origin_m` to `target_m`.
+    pub fn push(&self, pass: u32, origin_m: f64, target_m: f64) -> Trajectory {
+        self.plan.pass_push(
+            pass,
+            self.support,
+            self.supports,
+            self.period_s,
+            origin_m,
+            target_m - origin_m,
+        )
+    }
+
+    /// When pass p begins, s.
+    pub fn pass_start_s(&self, pass: u32) -> f64 {
+        f64::from(pass) * self.period_s
+    }
+
+    /// Where the shearer's pass p has passed this support: the plan's first start, s.
+    pub fn shearer_passes_s(&self, pass: u32) -> f64 {
+        let order = ShearerPlan::order_in_pass(pass, self.support, self.supports);
+        self.pass_start_s(pass) + self.plan.first_start_s + order as f64 * self.plan.interval_s()
+    }
+
+    pub fn plan(&self) -> &ShearerPlan {
+        &self.plan
+    }
+
+    pub fn order_in_pass(&self, pass: u32) -> usize {
+        ShearerPlan::order_in_pass(pass, self.support, self.supports)
+    }
+
+    /// The pan pass p's push aims at, from the base and pan as the support reckons them, the
+    /// face computer's correction, and the neighbours' pans.
+    pub fn target_m(
+        &self,
+        base_m: f64,
+        pan_m: f64,
+        correction_m: f64,
+        neighbours: &[Option<NeighbourEstimate>; 2],
+    ) -> f64 {
+        let a = &self.alignment;
+        let web = self.plan.web_m;
+        let limit = a.max_correction_m;
+        let target = match a.mode {
+            AlignmentMode::None => base_m + self.start_stroke_m + web,
+            AlignmentMode::Offsets => {
+                base_m + self.start_stroke_m + web + correction_m.clamp(-limit, limit)
+            }
+            AlignmentMode::Neighbours => {
+                let (sum, count) = neighbours
+                    .iter()
+                    .flatten()
+                    .map(|n| n.estimate.z[0])
+                    .filter(|p| p.is_finite())
+                    .fold((pan_m, 1.0), |(s, c), p| (s + p, c + 1.0));
+                let pull = (a.gain * (sum / count - pan_m)).clamp(-limit, limit);
+                pan_m + web + pull
+            }
+        };
+        // A stroke within the ram's travel.
+        target.min(base_m + self.half_stroke_m - TRAVEL_MARGIN_M)
+    }
+}
+
+/// Where the advance stands.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum AdvancePhase {
+    /// The pass's push (or waiting for it).
+    Pushing,
+    /// The push is done; the pan settles before the shield lowers.
+    Settling { until_s: f64 },
+    /// Lowering the legs, the ram still.
+    Lowering { until_s: f64, from_stroke_m: f64 },
+    /// The ram pulls the shield up to its pan.
+    Pulling {
+        from_stroke_m: f64,
+        best_stroke_m: f64,
+        best_at_s: f64,
+    },
+    /// The legs set again.
+    Setting { until_s: f64 },
+    /// Set behind its pan until the next pass.
+    Set,
+}
+
+/// A support's state in the shears (saved in its checkpoint).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ShieldCycle {
+    pub pass: u32,
+    /// b̂, m.
+    pub base_m: f64,
+    pub phase: AdvancePhase,
+}
+
+/// What the cycle asks of the support this tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum CycleStep {
+    /// Push (or hold) with the controller, as a support without shields.
+    Control,
+    /// The advance drives the valve: this command, with the shield lowered or not.
+    Advance { command_v: f64, lowered: bool },
+    /// The shield has just set: the controller takes over at its pan.
+    TakeOver,
+}
+
+impl ShieldCycle {
+    /// Pass 0's push from a straight base line at 0.
+    pub fn new() -> Self {
+        Self {
+            pass: 0,
+            base_m: 0.0,
+            phase: AdvancePhase::Pushing,
+        }
+    }
+
+    /// The pan at stroke `stroke_m`, as the support reckons it, m. While the shield is
+    /// lowered the pan stands where the pull began.
+    pub fn pan_m(&self, stroke_m: f64) -> f64 {
+        match self.phase {
+            AdvancePhase::Lowering { from_stroke_m, .. }
+            | AdvancePhase::Pulling { from_stroke_m, .. } => self.base_m + from_stroke_m,
+            _ => self.base_m + stroke_m,
+        }
+    }
+
+    pub fn is_advancing(&self) -> bool {
+        !matches!(self.phase, AdvancePhase::Pushing | AdvancePhase::Set)
+    }
+
+    /// Pass p + 1 begins: its push is next.
+    pub fn next_pass_due(&self, rule: &ShieldRule, t_s: f64) -> bool {
+        self.phase == AdvancePhase::Set
+            && self.pass + 1 < rule.passes
+            && t_s >= rule.pass_start_s(self.pass + 1)
+    }
+
+    pub fn begin_pass(&mut self) {
+        self.pass += 1;
+        self.phase = AdvancePhase::Pushing;
+    }
+
+    /// The push is over (`push_done`), or the pass's time for pushes is (a ram that cannot
+    /// finish advances all the same): settle, then lower.
+    pub fn maybe_finish_push(&mut self, rule: &ShieldRule, t_s: f64, push_done: bool) {
+        let late = t_s >= rule.pass_start_s(self.pass) + rule.advance_by_s;
+        if self.phase == AdvancePhase::Pushing && (push_done || late) {
+            self.phase = AdvancePhase::Settling {
+                until_s: t_s + rule.advance.start_after_s,
+            };
+        }
+    }
+
+    /// One tick of the advance at stroke `stroke_m` (NaN: no reading).
+    pub fn step(&mut self, rule: &ShieldRule, t_s: f64, stroke_m: f64) -> CycleStep {
+        let a = &rule.advance;
+        let read = stroke_m.is_finite();
+        match self.phase {
+            AdvancePhase::Pushing | AdvancePhase::Set => return CycleStep::Control,
+            AdvancePhase::Settling { until_s } => {
+                if t_s < until_s || !read {
+                    return CycleStep::Control;
+                }
+                self.phase = AdvancePhase::Lowering {
+                    until_s: t_s + a.lower_s,
+                    from_stroke_m: stroke_m,
+                };
+            }
+            AdvancePhase::Lowering {
+                until_s,
+                from_stroke_m,
+            } => {
+                if t_s >= until_s {
+                    self.phase = AdvancePhase::Pulling {
+                        from_stroke_m,
+                        best_stroke_m: from_stroke_m,
+                        best_at_s: t_s,
+                    };
+                }
+            }
+            AdvancePhase::Pulling {
+                from_stroke_m,
+                best_stroke_m,
+                best_at_s,
+            } => {
+                let (best, at) = if read && stroke_m < best_stroke_m - PROGRESS_M {
+                    (stroke_m, t_s)
+                } else {
+                    (best_stroke_m, best_at_s)
+                };
+                let closed = read && stroke_m <= rule.start_stroke_m + a.closed_band_m;
+                if closed || t_s - at >= a.no_progress_s {
+                    // The shield came up by what the ram took in.
+                    let end = if read { stroke_m } else { best };
+                    self.base_m += from_stroke_m - end;
+                    self.phase = AdvancePhase::Setting {
+                        until_s: t_s + a.set_s,
+                    };
+                } else {
+                    self.phase = AdvancePhase::Pulling {
+                        from_stroke_m,
+                        best_stroke_m: best,
+                        best_at_s: at,
+                    };
+                    return CycleStep::Advance {
+                        command_v: rule.pull_command_v,
+                        lowered: true,
+                    };
+                }
+            }
+            AdvancePhase::Setting { until_s } => {
+                if t_s >= until_s {
+                    self.phase = AdvancePhase::Set;
+                    return CycleStep::TakeOver;
+                }
+            }
+        }
+        CycleStep::Advance {
+            command_v: 0.0,
+            lowered: !matches!(self.phase, AdvancePhase::Settling { .. }),
+        }
+    }
+}
+
+impl Default for ShieldCycle {
+    fn default() -> Self {
+        Self::new()
+    }
+}

@@ -1,0 +1,239 @@
+//! The ranges of `[advance]` and `[alignment]` (module `shears`), and what they need of the rest
+//! of the config: a shearer, passes > 0, an advance between passes, a ram long enough for the
+//! corrections.
+
+use super::checks::{non_negative, positive};
+use super::error::{ConfigError, invalid};
+use super::schema::Config;
+use super::shearer::ShearerPlan;
+
+/// The ranges of `[advance]` and `[alignment]`, and what they need of the rest.
+pub(super) fn check(c: &Config) -> Result<(), ConfigError> {
+    let plan = ShearerPlan::from_schedule(&c.schedule);
+    if let Some(a) = &c.alignment
+        && plan.is_none()
+    {
+        return Err(invalid(
+            "alignment.mode",
+            format!(
+                "\"{}\" aligns a face from shear to shear: it needs schedule.kind = \"shearer\"",
+                a.mode.as_str()
+            ),
+        ));
+    }
+    let Some(plan) = plan else {
+        return match &c.advance {
+            Some(_) => Err(invalid(
+                "advance",
+                "a shield advances behind the shearer: it needs schedule.kind = \"shearer\"",
+            )),
+            None => Ok(()),
+        };
+    };
+    if plan.passes == 0 {
+        return Err(invalid(
+            "schedule.passes",
+            "a run cuts at least one pass, got 0",
+        ));
+    }
+    let Some(a) = &c.advance else {
+        if plan.passes > 1 {
+            return Err(invalid(
+                "schedule.passes",
+                format!(
+                    "{} passes need the shields to advance between them: add an [advance] section",
+                    plan.passes
+                ),
+            ));
+        }
+        if c.alignment.is_some() {
+            return Err(invalid(
+                "alignment.mode",
+                "alignment corrects the next pass: it needs an [advance] section",
+            ));
+        }
+        return Ok(());
+    };
+    positive("advance.shield_mass_kg", a.shield_mass_kg)?;
+    positive("advance.floor_friction", a.floor_friction)?;
+    non_negative("advance.start_after_s", a.start_after_s)?;
+    non_negative("advance.lower_s", a.lower_s)?;
+    non_negative("advance.set_s", a.set_s)?;
+    positive("advance.closed_band_m", a.closed_band_m)?;
+    positive("advance.no_progress_s", a.no_progress_s)?;
+    positive("advance.allowance_s", a.allowance_s)?;
+    let f = &a.floor;
+    if !f.shortfall_mean_m.is_finite() {
+        return Err(invalid(
+            "advance.floor.shortfall_mean_m",
+            format!("must be finite, got {}", f.shortfall_mean_m),
+        ));
+    }
+    non_negative("advance.floor.shortfall_sigma_m", f.shortfall_sigma_m)?;
+    positive("advance.floor.correlation_length_m", f.correlation_length_m)?;
+    if !(f.pass_correlation >= 0.0 && f.pass_correlation < 1.0) {
+        return Err(invalid(
+            "advance.floor.pass_correlation",
+            format!("must be in [0, 1), got {}", f.pass_correlation),
+        ));
+    }
+    let n = c.face.supports;
+    for (i, z) in f.zones.iter().enumerate() {
+        let [from, to] = z.supports;
+        if from > to || to >= n {
+            return Err(invalid(
+                &format!("advance.floor.zones[{i}].supports"),
+                format!("[{from}, {to}] is not a range of supports 0..={}", n - 1),
+            ));
+        }
+        non_negative(
+            &format!("advance.floor.zones[{i}].shortfall_m"),
+            z.shortfall_m,
+        )?;
+    }
+    if let Some(al) = &c.alignment {
+        if !(al.gain > 0.0 && al.gain <= 1.0) {
+            return Err(invalid(
+                "alignment.gain",
+                format!("must be in (0, 1], got {}", al.gain),
+            ));
+        }
+        non_negative("alignment.max_correction_m", al.max_correction_m)?;
+        non_negative("alignment.ins_noise_sigma_m", al.ins_noise_sigma_m)?;
+        non_negative("alignment.ins_drift_m_per_100m", al.ins_drift_m_per_100m)?;
+        let top = c.start.position_m + plan.web_m + al.max_correction_m + f.max_soft_m();
+        if top > c.cylinder.half_stroke_m {
+            return Err(invalid(
+                "alignment.max_correction_m",
+                format!(
+                    "a web of {} m from {} m with a correction of {} m (and {} m of soft floor) reaches {top:.3} m, beyond the ram's travel (±{} m)",
+                    plan.web_m,
+                    c.start.position_m,
+                    al.max_correction_m,
+                    f.max_soft_m(),
+                    c.cylinder.half_stroke_m
+                ),
+            ));
+        }
+    }
+    if plan.passes > 1 && c.cooperation.mode == super::cooperation::CooperationMode::Paper {
+        return Err(invalid(
+            "cooperation.mode",
+            "the paper's law couples to the previous support's single push: use \"governor\" or \"none\" over many passes",
+        ));
+    }
+    if c.controller.kind == super::sections::ControllerKind::OpenLoop {
+        return Err(invalid(
+            "controller.kind",
+            "an open-loop table cannot advance a shield: choose a controller with [advance]",
+        ));
+    }
+    if c.economy.rest_params().is_some() {
+        return Err(invalid(
+            "economy.rest",
+            "\"hold\" does not yet know a lowered shield: leave it \"off\" with [advance]",
+        ));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::sections::Schedule;
+    use crate::config::shears::{
+        AdvanceConfig, AlignmentConfig, AlignmentMode, FloorKind, FloorZone,
+    };
+    use crate::presets;
+
+    fn refused(config: Config) -> (String, String) {
+        match config.validate() {
+            Err(ConfigError::Invalid { field, message }) => (field, message),
+            other => panic!("expected a refusal naming a field, got {other:?}"),
+        }
+    }
+
+    fn shears(passes: u32) -> Config {
+        let mut c = presets::longwall();
+        if let Schedule::Shearer { passes: p, .. } = &mut c.schedule {
+            *p = passes;
+        }
+        c.advance = Some(AdvanceConfig::default());
+        c
+    }
+
+    #[test]
+    fn many_passes_validate_with_an_advance() {
+        let v = shears(3).validate().expect("valid");
+        assert_eq!(v.passes(), 3);
+        let period = v.pass_period_s().expect("a shearer");
+        assert_eq!(v.pass_at(0.0), 0);
+        assert_eq!(v.pass_at(period + 1.0), 1);
+        assert_eq!(v.pass_at(10.0 * period), 2, "the last pass runs on");
+    }
+
+    /// Every bad input of the shears is refused by the field that is wrong.
+    #[test]
+    fn bad_shears_are_refused_naming_the_field() {
+        assert_eq!(refused(shears(0)).0, "schedule.passes");
+        let mut c = shears(2);
+        c.advance = None;
+        let (field, message) = refused(c);
+        assert_eq!(field, "schedule.passes");
+        assert!(message.contains("[advance]"), "{message}");
+
+        let mut c = shears(2);
+        if let Some(a) = &mut c.advance {
+            a.floor.correlation_length_m = -5.0;
+        }
+        assert_eq!(refused(c).0, "advance.floor.correlation_length_m");
+
+        let mut c = shears(2);
+        if let Some(a) = &mut c.advance {
+            a.floor.zones.push(FloorZone {
+                supports: [140, 200],
+                kind: FloorKind::Soft,
+                shortfall_m: 0.01,
+            });
+        }
+        assert_eq!(refused(c).0, "advance.floor.zones[0].supports");
+
+        for (field, set) in [
+            (
+                "advance.shield_mass_kg",
+                (|a: &mut AdvanceConfig| a.shield_mass_kg = 0.0) as fn(&mut AdvanceConfig),
+            ),
+            ("advance.floor_friction", |a| a.floor_friction = f64::NAN),
+            ("advance.floor.pass_correlation", |a| {
+                a.floor.pass_correlation = 1.0
+            }),
+        ] {
+            let mut c = shears(2);
+            if let Some(a) = &mut c.advance {
+                set(a);
+            }
+            assert_eq!(refused(c).0, field);
+        }
+
+        // An alignment mode on a preset without a shearer.
+        let mut c = presets::paper_rig();
+        c.alignment = Some(AlignmentConfig {
+            mode: AlignmentMode::Offsets,
+            ..AlignmentConfig::default()
+        });
+        let (field, message) = refused(c);
+        assert_eq!(field, "alignment.mode");
+        assert!(message.contains("shearer"), "{message}");
+
+        let mut c = shears(2);
+        c.alignment = Some(AlignmentConfig {
+            gain: 0.0,
+            ..AlignmentConfig::default()
+        });
+        assert_eq!(refused(c).0, "alignment.gain");
+
+        let mut c = shears(2);
+        c.economy.rest = crate::config::RestMode::Hold;
+        assert_eq!(refused(c).0, "economy.rest");
+    }
+}
