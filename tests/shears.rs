@@ -39,6 +39,14 @@ fn a_face_of_two_passes_run_equals_sim() {
 }
 
 #[test]
+fn a_face_of_two_passes_with_its_rams_at_rest_held_run_equals_sim() {
+    // Held rams and sleeping supports through the advances as well: lowered shields at rest
+    // are held, a shield set again wakes its ram.
+    let sim = assert_run_equals_sim("shears2hold", &[QUICK, "--economy", "hold"]);
+    assert_eq!(sim["economy"], "hold");
+}
+
+#[test]
 fn a_support_killed_during_its_advance_sets_its_shield_where_it_would_have() {
     let face = face_name("shearskill");
     let dir = scratch(&face);

@@ -325,6 +325,8 @@ impl SupportLogic {
         match cycle.step(rule, t_s, stroke_m) {
             CycleStep::Control => None,
             CycleStep::TakeOver => {
+                // Set again: what it publishes until the controller steps says so too.
+                self.last_output.lowered = false;
                 let pan = cycle.pan_m(stroke_m);
                 let reference = self.governor.plan().sample(t_s);
                 self.controller.resume(&Takeover {

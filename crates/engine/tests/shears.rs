@@ -144,3 +144,22 @@ fn a_soft_floor_bends_the_face_unless_it_is_aligned() {
         "within the zone's 4 mm and the measurement's error: {offsets:?}"
     );
 }
+
+/// With the economy on (rams at rest held, idle supports asleep) the shears come out as
+/// without it: the pan and shield lines within a fraction of a millimetre.
+#[test]
+fn holding_rams_at_rest_leaves_the_lines_of_many_shears_as_they_were() {
+    let exact = run(face(6, 3));
+    let mut c = face(6, 3);
+    c.economy.rest = scenario::config::RestMode::Hold;
+    let held = run(c);
+    assert_eq!(held.records.len(), 3);
+    for (a, b) in exact
+        .pans_m
+        .iter()
+        .zip(&held.pans_m)
+        .chain(exact.bases_m.iter().zip(&held.bases_m))
+    {
+        assert!((a - b).abs() < 5e-4, "{a} against {b}");
+    }
+}

@@ -273,6 +273,9 @@ impl Face {
                 velocity_mps: 0.0,
                 ..rest
             };
+            if let Some(r) = &mut self.rest {
+                r.wake(i);
+            }
         }
         sh.set_lowered(i, lowered, ram.position_m);
     }
@@ -341,11 +344,13 @@ impl Face {
         }
         let awake: &[usize] = match rest {
             Some(r) => {
+                let pans = model.shields.as_ref().map(|sh| sh.pans(&state.cylinders));
                 r.update(
                     &model.parts.valve,
                     model.parts.chain.as_ref(),
                     commands_v,
                     state,
+                    pans.as_deref(),
                     stage,
                 );
                 r.awake()

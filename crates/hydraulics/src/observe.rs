@@ -235,6 +235,15 @@ impl Face {
             accelerations[i] = rates[i].acceleration_mps2;
         }
         let mut coupling_rates = vec![0.0; n];
+        let pans = model.shields.as_ref().map(|sh| {
+            for (i, a) in accelerations.iter_mut().enumerate() {
+                if sh.is_lowered(i) {
+                    *a = 0.0;
+                }
+            }
+            sh.pans(states)
+        });
+        let states = pans.as_deref().unwrap_or(states);
         if let Some(chain) = &model.parts.chain {
             chain.force_rates(states, &accelerations, &mut coupling_rates);
         }

@@ -14,6 +14,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::chain::ChainParams;
+use crate::cylinder::CylinderState;
 use crate::state::FaceState;
 use crate::valve::ValveParams;
 
@@ -77,6 +78,14 @@ impl RestWatch {
             .is_some_and(|&q| q > self.dwell_ticks + 1)
     }
 
+    /// Ram i's state was changed from outside the step (a shield set: its chambers relieved):
+    /// it is integrated again until it has been at rest for the dwell.
+    pub(crate) fn wake(&mut self, i: usize) {
+        if let Some(q) = self.quiet_ticks.get_mut(i) {
+            *q = 0;
+        }
+    }
+
     /// Held over the last step.
     pub(crate) fn is_held(&self, i: usize) -> bool {
         self.quiet_ticks
@@ -87,19 +96,23 @@ impl RestWatch {
     /// At a tick's start, with its commands (and the on/off pilots) applied: hold the rams at
     /// rest, wake the others. A ram held from this tick on has its stage state set to its
     /// state, so that its neighbours' joints see it where it stands.
+    /// `pans`: where the chain sees the nodes, on a face of many shears (the rams' strokes
+    /// otherwise).
     pub(crate) fn update(
         &mut self,
         valve: &ValveParams,
         chain: Option<&ChainParams>,
         commands_v: &[f64],
         state: &FaceState,
+        pans: Option<&[CylinderState]>,
         stage: &mut FaceState,
     ) {
         self.awake.clear();
+        let nodes = pans.unwrap_or(&state.cylinders);
         for (i, &command_v) in commands_v.iter().enumerate() {
             let at_rest = valve_closed(valve, command_v, state, i)
                 && state.cylinders[i].velocity_mps.abs() < self.params.speed_mps
-                && chain.is_none_or(|c| joints_free(c, state, i, self.params.joint_share));
+                && chain.is_none_or(|c| joints_free(c, nodes, i, self.params.joint_share));
             self.quiet_ticks[i] = if at_rest {
                 self.quiet_ticks[i].saturating_add(1)
             } else {
@@ -143,9 +156,9 @@ fn valve_closed(valve: &ValveParams, command_v: f64, state: &FaceState, i: usize
 
 /// Every connector at node i (the joints at i−1, i and i+1) is bent less than `share` of the
 /// free angle.
-fn joints_free(chain: &ChainParams, state: &FaceState, i: usize, share: f64) -> bool {
-    let y = |j: usize| state.cylinders[j].position_m;
-    let n = state.cylinders.len();
+fn joints_free(chain: &ChainParams, nodes: &[CylinderState], i: usize, share: f64) -> bool {
+    let y = |j: usize| nodes[j].position_m;
+    let n = nodes.len();
     let bound = share * chain.joint_limit_rad() * chain.pan_length_m;
     (i.saturating_sub(1).max(1)..=(i + 1).min(n.saturating_sub(2)))
         .all(|j| ((y(j + 1) - y(j)) - (y(j) - y(j - 1))).abs() < bound)

@@ -45,7 +45,7 @@ pub fn run<S: Supports<Error = anyhow::Error>>(
     stop: &AtomicBool,
     progress: &mut dyn Progress,
 ) -> Result<LoopOutcome> {
-    let every = engine.config().record.every;
+    let trace_rule = engine.config().trace_rule();
     let total_s = engine.config().timing.duration_s;
     let mut tick_us = Vec::with_capacity(engine.config().ticks().min(10_000_000) as usize);
     let mut overruns = 0;
@@ -76,7 +76,7 @@ pub fn run<S: Supports<Error = anyhow::Error>>(
         }
         let tick_started = Instant::now();
         engine.step_with(supports, &mut |done, rows| {
-            if done.is_multiple_of(every) {
+            if trace_rule.records(done) {
                 trace.write_rows(rows)?;
             }
             Ok(())
@@ -92,7 +92,7 @@ pub fn run<S: Supports<Error = anyhow::Error>>(
         );
     }
     if let Some((last, rows)) = engine.finish()
-        && last.is_multiple_of(every)
+        && trace_rule.records(last)
     {
         trace.write_rows(rows)?;
     }

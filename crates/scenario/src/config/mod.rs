@@ -37,7 +37,7 @@ pub use shearer::ShearerPlan;
 pub use shears::{
     AdvanceConfig, AlignmentConfig, AlignmentMode, FloorConfig, FloorKind, FloorZone, GRAVITY_MPS2,
 };
-pub use valid::ValidConfig;
+pub use valid::{TraceRule, ValidConfig};
 
 #[cfg(test)]
 mod tests;

@@ -257,6 +257,10 @@ impl ControllerConfig {
 pub struct Record {
     /// Write every K-th tick to the trace (metrics always use every tick).
     pub every: u64,
+    /// Over many shears, write the ticks of every K-th pass only (and of the last), > 0;
+    /// left out of a printed config at 1 (every pass).
+    #[serde(default = "one_pass", skip_serializing_if = "is_one_pass")]
+    pub every_pass: u32,
     /// A support counts as at its plan's end (for `pass_time_s` and `stalls`) within this
     /// distance, or within twice its sensor's resolution if that is larger (no controller can
     /// place a ram closer than its sensor can see); absent: 1 mm, m.

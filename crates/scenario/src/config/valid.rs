@@ -253,6 +253,17 @@ impl ValidConfig {
         hydraulics::Rng::for_stream(self.seed, STREAM_LINKS + support as u64)
     }
 
+    /// Which ticks go to the trace (`record.every`, `record.every_pass`).
+    pub fn trace_rule(&self) -> TraceRule {
+        TraceRule {
+            every: self.record.every,
+            every_pass: self.record.every_pass,
+            dt_s: self.timing.dt_control_s,
+            period_s: self.advance.as_ref().and(self.pass_period_s()),
+            passes: self.passes(),
+        }
+    }
+
     /// The shearer's plan, on a shearer schedule.
     pub fn shearer(&self) -> Option<ShearerPlan> {
         ShearerPlan::from_schedule(&self.schedule)
@@ -298,6 +309,31 @@ impl ValidConfig {
     /// The canonical TOML text of this config (what `config.toml` holds).
     pub fn to_toml(&self) -> String {
         self.config.to_toml()
+    }
+}
+
+/// Which ticks go to the trace: every `every`-th tick, and over many shears only in every
+/// `every_pass`-th pass and the last.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TraceRule {
+    every: u64,
+    every_pass: u32,
+    dt_s: f64,
+    period_s: Option<f64>,
+    passes: u32,
+}
+
+impl TraceRule {
+    pub fn records(&self, k: u64) -> bool {
+        if !k.is_multiple_of(self.every) {
+            return false;
+        }
+        let Some(period) = self.period_s.filter(|_| self.every_pass > 1) else {
+            return true;
+        };
+        let t = k as f64 * self.dt_s;
+        let pass = ((t / period).floor().max(0.0) as u32).min(self.passes - 1);
+        pass.is_multiple_of(self.every_pass) || pass + 1 == self.passes
     }
 }
 

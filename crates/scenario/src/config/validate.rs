@@ -390,6 +390,12 @@ fn check_runtime(c: &Config) -> Result<(), ConfigError> {
     if let Some(t) = c.record.pass_tolerance_m {
         positive("record.pass_tolerance_m", t)?;
     }
+    if c.record.every_pass == 0 {
+        return Err(invalid(
+            "record.every_pass",
+            "must be at least 1 (every pass), got 0",
+        ));
+    }
     if c.record.every == 0 {
         return Err(invalid(
             "record.every",

@@ -128,12 +128,6 @@ pub(super) fn check(c: &Config) -> Result<(), ConfigError> {
             "an open-loop table cannot advance a shield: choose a controller with [advance]",
         ));
     }
-    if c.economy.rest_params().is_some() {
-        return Err(invalid(
-            "economy.rest",
-            "\"hold\" does not yet know a lowered shield: leave it \"off\" with [advance]",
-        ));
-    }
     Ok(())
 }
 
@@ -231,9 +225,23 @@ mod tests {
             ..AlignmentConfig::default()
         });
         assert_eq!(refused(c).0, "alignment.gain");
+    }
 
-        let mut c = shears(2);
-        c.economy.rest = crate::config::RestMode::Hold;
-        assert_eq!(refused(c).0, "economy.rest");
+    /// `record.every_pass` thins the trace to every K-th pass and the last; 0 is refused.
+    #[test]
+    fn the_trace_can_be_thinned_per_pass() {
+        let mut c = shears(6);
+        c.record.every = 1;
+        c.record.every_pass = 2;
+        let v = c.clone().validate().expect("valid");
+        let period = v.pass_period_s().expect("a shearer");
+        let tick_in = |pass: f64| ((pass + 0.5) * period / v.timing.dt_control_s) as u64;
+        let rule = v.trace_rule();
+        let kept: Vec<bool> = (0..6)
+            .map(|p| rule.records(tick_in(f64::from(p))))
+            .collect();
+        assert_eq!(kept, [true, false, true, false, true, true], "and the last");
+        c.record.every_pass = 0;
+        assert_eq!(refused(c).0, "record.every_pass");
     }
 }

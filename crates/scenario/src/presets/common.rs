@@ -79,6 +79,7 @@ pub(crate) fn base(preset: &str, supports: usize, schedule: Schedule) -> Config 
         cooperation: paper_cooperation(),
         record: Record {
             every: 1,
+            every_pass: 1,
             pass_tolerance_m: None,
         },
         runtime: crate::config::RuntimeConfig::default(),
