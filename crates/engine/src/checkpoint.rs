@@ -188,6 +188,27 @@ mod tests {
         let back = decode(&bytes, owner).expect("decode");
         assert_eq!(back.tick, 1234);
         assert_eq!(back.controller, c);
+        assert_eq!(back.shears, None);
+        // A support in the middle of its shield's pull keeps where the pull began.
+        let shears = SavedShears {
+            cycle: crate::shield::ShieldCycle {
+                pass: 3,
+                base_m: 2.4,
+                phase: crate::shield::AdvancePhase::Pulling {
+                    from_stroke_m: 0.41,
+                    best_stroke_m: 0.2,
+                    best_at_s: 77.5,
+                },
+            },
+            plan: control::Trajectory::Push {
+                origin_m: 2.0,
+                stroke_m: 0.8,
+                start_s: 30.0,
+                duration_s: 210.0,
+            },
+        };
+        let bytes = encode(&c, Some(shears), 1234, owner).expect("encode");
+        assert_eq!(decode(&bytes, owner).expect("decode").shears, Some(shears));
     }
 
     /// A trapezoidal plan (the enum's last variant) is saved and restored like a smooth one.

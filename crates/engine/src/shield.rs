@@ -293,3 +293,90 @@ impl Default for ShieldCycle {
         Self::new()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rule() -> ShieldRule {
+        let mut c = scenario::presets::longwall();
+        c.face.supports = 4;
+        if let scenario::config::Schedule::Shearer { passes, .. } = &mut c.schedule {
+            *passes = 3;
+        }
+        c.advance = Some(AdvanceConfig::default());
+        ShieldRule::of(&c.validate().expect("valid"), 1).expect("a rule")
+    }
+
+    /// The advance settles, lowers, pulls until the floor stops the ram, and sets: the base
+    /// grows by the stroke the pull took in, and the pan stands still throughout.
+    #[test]
+    fn an_advance_lowers_pulls_to_the_floor_and_sets() {
+        let r = rule();
+        let mut c = ShieldCycle::new();
+        let dt = 1e-3;
+        let mut t = 100.0;
+        c.maybe_finish_push(&r, t, true);
+        let mut stroke: f64 = 0.4;
+        let (mut lowered_ticks, mut pulled_ticks) = (0, 0);
+        let pan = c.pan_m(stroke);
+        loop {
+            match c.step(&r, t, stroke) {
+                CycleStep::Control => assert!(lowered_ticks == 0, "settling, not lowered"),
+                CycleStep::Advance { command_v, lowered } => {
+                    assert!(lowered);
+                    lowered_ticks += 1;
+                    if command_v < 0.0 {
+                        pulled_ticks += 1;
+                        // 20 mm/s, stopped by the floor 4 mm above the start stroke.
+                        stroke = (stroke - 0.02 * dt).max(-0.4 + 0.004);
+                    }
+                    assert!((c.pan_m(stroke) - pan).abs() < 1e-12, "the pan is held");
+                }
+                CycleStep::TakeOver => break,
+            }
+            t += dt;
+            assert!(t < 200.0, "the advance ends");
+        }
+        assert_eq!(c.phase, AdvancePhase::Set);
+        assert!((c.base_m - (0.8 - 0.004)).abs() < 1e-9, "base {}", c.base_m);
+        // 39.8 s of pull, then a second without progress.
+        assert!(
+            (pulled_ticks as f64 * dt - 40.8).abs() < 0.05,
+            "{pulled_ticks}"
+        );
+        assert!(c.next_pass_due(&r, r.pass_start_s(1)));
+        assert!(!c.next_pass_due(&r, r.pass_start_s(1) - 1.0));
+    }
+
+    /// Each alignment mode's target for the next push.
+    #[test]
+    fn the_next_push_aims_where_the_alignment_mode_says() {
+        let mut r = rule();
+        let neighbour = |pan: f64| {
+            Some(NeighbourEstimate {
+                estimate: control::Estimate {
+                    z: [pan, 0.0, 0.0, 0.0],
+                    phi_hat: 0.0,
+                },
+                ..NeighbourEstimate::default()
+            })
+        };
+        let around = [neighbour(0.41), neighbour(0.43)];
+        // Base 0.79 (short by 10 mm), the pan at 0.4 with the ram at −0.39.
+        let none = r.target_m(0.79, 0.4, 0.02, &around);
+        assert!((none - (0.79 - 0.4 + 0.8)).abs() < 1e-12);
+        r.alignment.mode = AlignmentMode::Offsets;
+        let offsets = r.target_m(0.79, 0.4, 0.2, &around);
+        assert!(
+            (offsets - (none + 0.05)).abs() < 1e-12,
+            "clamped to max_correction_m"
+        );
+        r.alignment.mode = AlignmentMode::Neighbours;
+        let lean = r.target_m(0.79, 0.4, 0.0, &around);
+        assert!(
+            (lean - (0.4 + 0.8 + 0.0133333333333)).abs() < 1e-9,
+            "{lean}"
+        );
+    }
+}

@@ -166,7 +166,8 @@ impl SupportLogic {
         if let Some((_, c)) = &mut self.shields {
             *c = cycle;
             if let Some(plan) = plan {
-                self.renew_plan(plan, cycle.pass);
+                // The restored controller is the one of this pass already.
+                self.renew_plan(plan, cycle.pass, false);
             }
         }
     }
@@ -310,7 +311,7 @@ impl SupportLogic {
             if let Some((_, c)) = &mut self.shields {
                 *c = next;
             }
-            self.renew_plan(plan, next.pass);
+            self.renew_plan(plan, next.pass, true);
             let reference = self.governor.plan().sample(t_s);
             self.controller.resume(&Takeover {
                 reference,
@@ -368,13 +369,16 @@ impl SupportLogic {
     }
 
     /// A new push: the governor, the sensor watch and the stall watch start afresh on it, and
-    /// today's practice is built on it.
-    fn renew_plan(&mut self, plan: Trajectory, pass: u32) {
+    /// (`new_practice`) today's practice is built on it.
+    fn renew_plan(&mut self, plan: Trajectory, pass: u32, new_practice: bool) {
         let r = &self.renew;
         self.governor = r.governor(plan);
         self.watch = r.watch(plan);
         self.stall = r.stall();
-        if let Some(practice) = r.practice(self.support, plan, pass) {
+        if let Some(practice) = r
+            .practice(self.support, plan, pass)
+            .filter(|_| new_practice)
+        {
             self.controller = AnyController::TargetStroke(practice);
         }
     }
