@@ -82,20 +82,6 @@ impl ShieldRule {
         f64::from(pass) * self.period_s
     }
 
-    /// Where the shearer's pass p has passed this support: the plan's first start, s.
-    pub fn shearer_passes_s(&self, pass: u32) -> f64 {
-        let order = ShearerPlan::order_in_pass(pass, self.support, self.supports);
-        self.pass_start_s(pass) + self.plan.first_start_s + order as f64 * self.plan.interval_s()
-    }
-
-    pub fn plan(&self) -> &ShearerPlan {
-        &self.plan
-    }
-
-    pub fn order_in_pass(&self, pass: u32) -> usize {
-        ShearerPlan::order_in_pass(pass, self.support, self.supports)
-    }
-
     /// The pan pass p's push aims at, from the base and pan as the support reckons them, the
     /// face computer's correction, and the neighbours' pans.
     pub fn target_m(
