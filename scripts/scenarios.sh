@@ -154,16 +154,21 @@ EOF
 # --record-every 1000 --print-config` prints it, with each scenario's tables appended.
 shears_base() { "$longwall" sim --preset "$1" --supports 40 --passes 10 --record-every 1000 --print-config; }
 
-write_shears() { # name preset; as `write`, on the shears' base of that preset
-    local name=$1 preset=$2 text header tables
-    text=$(cat)
-    header=${text%%$'\n'---$'\n'*}
-    tables=${text#*$'\n'---$'\n'}
+write_shears() { # name preset tables; the header from stdin, on the shears' base of that preset
+    local name=$1 preset=$2 tables=$3 header
+    header=$(cat)
     { printf '%s\n' "$header"; shears_base "$preset"; printf '\n%s\n' "$tables"; } > "deploy/scenarios/$name.toml"
     echo "wrote deploy/scenarios/$name.toml"
 }
 
-write_shears soft-floor longwall <<'EOF2'
+# The soft zone both soft-floor scenarios stand on.
+soft_zone='# the soft zone
+[[advance.floor.zones]]
+supports = [15, 24]
+kind = "soft"
+shortfall_m = 0.005'
+
+write_shears soft-floor longwall "$soft_zone" <<'EOF2'
 # The `longwall` preset (deploy/longwall.toml documents its numbers) on a 40-support face over
 # 10 passes of the shearer, cut in both directions, each support's shield advancing after its
 # push (docs/shears.md). Run: `longwall sim deploy/scenarios/soft-floor.toml` (no alignment:
@@ -176,26 +181,14 @@ write_shears soft-floor longwall <<'EOF2'
 # mechanism within 10 passes, not as a measured figure. Without alignment the zone's pans fall
 # behind by about that much on every pass; with it the face stays within the bound
 # docs/shears.md states.
----
-# the soft zone
-[[advance.floor.zones]]
-supports = [15, 24]
-kind = "soft"
-shortfall_m = 0.005
 EOF2
 
-write_shears soft-floor-installed longwall-installed <<'EOF2'
+write_shears soft-floor-installed longwall-installed "$soft_zone" <<'EOF2'
 # `soft-floor.toml` as today's practice runs it: the `longwall-installed` preset (on/off
 # valves, a target stroke with neighbour interlocks, the shields' stroke sensors;
 # deploy/longwall-installed.toml documents it) on the same 40 supports, the same floor and the
 # same 10 passes. Run: `longwall sim deploy/scenarios/soft-floor-installed.toml`, with
 # `--alignment offsets` or `--alignment neighbours` for the face kept straight.
----
-# the soft zone
-[[advance.floor.zones]]
-supports = [15, 24]
-kind = "soft"
-shortfall_m = 0.005
 EOF2
 
 # A short, quick face of many shears for tests and first tries: 10 supports, a 0.2 m web cut at

@@ -4,11 +4,12 @@
 # (none, offsets, neighbours), for the paper's proposal (the `longwall` preset: NNOC on
 # proportional valves, the governor) and for today's practice (`longwall-installed`: on/off
 # valves, a target stroke with neighbour interlocks, the installed sensor). Runs the two sweeps
-# deploy/sweeps/shears-study.toml and shears-study-installed.toml (six points, about 7 minutes
-# each on one core: about 25 minutes on two), writes OUT/study.md (the table docs/shears.md
-# holds: the pan line's range after passes 1, 5 and 10, the shield line's and the largest
-# connector force after the last) and one report per practice comparing its three modes pass by
-# pass (OUT/<practice>/report.html).
+# deploy/sweeps/shears-study.toml and shears-study-installed.toml side by side (six points of
+# about 10 minutes each: about 30 minutes on two cores), writes OUT/study.md (the table
+# docs/shears.md holds: the pan line's range after passes 1, 5 and 10, the shield line's and
+# the largest connector force after the last, the stalls declared and the pass of the first,
+# the bound `offsets` states) and one report per practice comparing its three modes pass by
+# pass (OUT/<practice>/passes-report.html).
 # Usage: scripts/shears-study.sh [path/to/longwall] [OUT]   (OUT: runs/shears-study)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -16,15 +17,18 @@ bin=${1:-target/release/longwall}
 out=${2:-runs/shears-study}
 [[ -x $bin ]] || { echo "build first: cargo build --release (or pass the binary)" >&2; exit 1; }
 mkdir -p "$out"
-"$bin" sweep deploy/sweeps/shears-study.toml --out "$out/proposal" --jobs 2 --quiet
-"$bin" sweep deploy/sweeps/shears-study-installed.toml --out "$out/practice" --jobs 2 --quiet
+# The two sweeps side by side, a core each (a sweep resumes the points it finished).
+"$bin" sweep deploy/sweeps/shears-study.toml --out "$out/proposal" --jobs 1 --quiet &
+proposal=$!
+"$bin" sweep deploy/sweeps/shears-study-installed.toml --out "$out/practice" --jobs 1 --quiet
+wait "$proposal"
 
 python3 - "$bin" "$out" <<'PY'
 import csv, json, os, subprocess, sys
 
 bin, out = sys.argv[1], sys.argv[2]
-rows = ['| practice | alignment | pan range after pass 1 / 5 / 10 (mm) | trend (mm/pass) | shield range after 10 (mm) | largest connector force (kN) | complete |',
-        '|---|---|---|---|---|---|---|']
+rows = ['| practice | alignment | pan range after pass 1 / 5 / 10 (mm) | trend (mm/pass) | shield range after 10 (mm) | largest connector force (kN) | stalls (first in pass) | offsets\' bound (mm) | complete |',
+        '|---|---|---|---|---|---|---|---|---|']
 for practice, label in [('practice', "today's practice"), ('proposal', "the paper's proposal")]:
     sweep = os.path.join(out, practice)
     points = list(csv.DictReader(open(os.path.join(sweep, 'sweep.csv'))))
@@ -35,11 +39,20 @@ for practice, label in [('practice', "today's practice"), ('proposal', "the pape
         s = json.load(open(os.path.join(d, 'summary.json')))
         rec = s['passes']['records']
         at = lambda k: '%.1f' % rec[min(k, len(rec)) - 1]['pan']['range_mm']
-        rows.append('| %s | %s | %s / %s / %s | %+.2f | %.1f | %.0f | %s |' % (
+        stalls = s['faults']['stalled']
+        if stalls:
+            first = min(x['t_s'] for x in stalls)
+            in_pass = next((r['pass'] + 1 for r in rec if r['t_s'] >= first), len(rec))
+            stalled = '%d (%d)' % (len(stalls), in_pass)
+        else:
+            stalled = '0'
+        bound = s['passes'].get('offsets_bound_mm')
+        rows.append('| %s | %s | %s / %s / %s | %+.2f | %.1f | %.0f | %s | %s | %s |' % (
             label, p['alignment.mode'], at(1), at(5), at(10),
             s['passes']['pan_range_trend_mm_per_pass'],
             s['passes']['shield_range_final_mm'],
             s['passes']['max_connector_force_n'] / 1e3,
+            stalled, '%.1f' % bound if bound is not None else '',
             s['complete']))
     subprocess.run([bin, 'report', *dirs], check=True, stdout=subprocess.DEVNULL)
     os.replace(os.path.join(dirs[0], 'report.html'), os.path.join(sweep, 'passes-report.html'))

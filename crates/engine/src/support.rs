@@ -312,13 +312,7 @@ impl SupportLogic {
                 *c = next;
             }
             self.renew_plan(plan, next.pass, true);
-            let reference = self.governor.plan().sample(t_s);
-            self.controller.resume(&Takeover {
-                reference,
-                measured_position_m: pan,
-                last_command_v: 0.0,
-                blend_ticks: 0,
-            });
+            self.resume_on_plan(t_s, pan);
         }
         let push_done = self.push_done();
         let (rule, cycle) = self.shields.as_mut()?;
@@ -329,13 +323,7 @@ impl SupportLogic {
                 // Set again: what it publishes until the controller steps says so too.
                 self.last_output.lowered = false;
                 let pan = cycle.pan_m(stroke_m);
-                let reference = self.governor.plan().sample(t_s);
-                self.controller.resume(&Takeover {
-                    reference,
-                    measured_position_m: pan,
-                    last_command_v: 0.0,
-                    blend_ticks: 0,
-                });
+                self.resume_on_plan(t_s, pan);
                 None
             }
             CycleStep::Advance { command_v, lowered } => {
@@ -370,6 +358,18 @@ impl SupportLogic {
 
     /// A new push: the governor, the sensor watch and the stall watch start afresh on it, and
     /// (`new_practice`) today's practice is built on it.
+    /// The controller takes over on the plan at `t_s` from a ram at rest behind a centred
+    /// valve (a new pass, a shield set again, a wake), with no blend.
+    fn resume_on_plan(&mut self, t_s: f64, pan_m: f64) {
+        let reference = self.governor.plan().sample(t_s);
+        self.controller.resume(&Takeover {
+            reference,
+            measured_position_m: pan_m,
+            last_command_v: 0.0,
+            blend_ticks: 0,
+        });
+    }
+
     fn renew_plan(&mut self, plan: Trajectory, pass: u32, new_practice: bool) {
         let r = &self.renew;
         self.governor = r.governor(plan);
@@ -406,13 +406,7 @@ impl SupportLogic {
             Some(a) if quiet && a.holds(&rule, measured_m) => return Some(self.asleep_step(t_s)),
             Some(_) => {
                 self.asleep = None;
-                let reference = self.governor.plan().sample(t_s);
-                self.controller.resume(&Takeover {
-                    reference,
-                    measured_position_m: measured_m,
-                    last_command_v: 0.0,
-                    blend_ticks: 0,
-                });
+                self.resume_on_plan(t_s, measured_m);
             }
             None if quiet
                 && (measured_m - plan.sample(t_s).position_m).abs() < rule.band_m

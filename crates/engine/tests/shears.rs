@@ -143,6 +143,32 @@ fn a_soft_floor_bends_the_face_unless_it_is_aligned() {
         offsets.iter().all(|&r| r < 6.0),
         "within the zone's 4 mm and the measurement's error: {offsets:?}"
     );
+
+    // On the default floor (σ 3 mm) and the default unit (drift 20 mm per 100 m), a deeper
+    // zone: every pass keeps within the bound the config states.
+    let mut c = face(n, passes);
+    if let Some(a) = &mut c.advance {
+        a.floor.zones.push(FloorZone {
+            supports: [3, 7],
+            kind: FloorKind::Soft,
+            shortfall_m: 0.008,
+        });
+    }
+    c.alignment = Some(AlignmentConfig {
+        mode: AlignmentMode::Offsets,
+        ..AlignmentConfig::default()
+    });
+    let bound_mm = 1e3
+        * c.clone()
+            .validate()
+            .expect("valid")
+            .offsets_bound_m()
+            .expect("stated");
+    let ranges = range(&run(c).records);
+    assert!(
+        ranges.iter().all(|&r| r <= bound_mm),
+        "within the stated {bound_mm:.1} mm: {ranges:?}"
+    );
 }
 
 /// With the economy on (rams at rest held, idle supports asleep) the shears come out as

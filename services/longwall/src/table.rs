@@ -213,7 +213,7 @@ fn force_line(f: &scenario::metrics::FaceMetrics) -> String {
 /// A face of many shears: its straightness over the passes.
 fn passes_line(p: &scenario::metrics::passes::PassesSummary) -> String {
     let last = p.records.last();
-    format!(
+    let line = format!(
         "passes: {} recorded; pan line range final {:.1} mm (rms {:.1}), worst {:.1} mm, trend {:+.2} mm/pass; shield line final {:.1} mm; web spread last {:.1} mm; largest force {}",
         p.records.len(),
         p.pan_range_final_mm,
@@ -223,7 +223,12 @@ fn passes_line(p: &scenario::metrics::passes::PassesSummary) -> String {
         p.shield_range_final_mm,
         last.map_or(0.0, |r| r.web_spread_mm),
         newtons(p.max_connector_force_n)
-    )
+    );
+    match (p.offsets_bound_mm, p.within_bound()) {
+        (Some(bound), Some(true)) => format!("{line}; within the offsets' bound of {bound:.1} mm"),
+        (Some(bound), _) => format!("{line}; OVER the offsets' bound of {bound:.1} mm"),
+        _ => line,
+    }
 }
 
 /// The error of a run that stopped at a stall: the support, the tick and the load.

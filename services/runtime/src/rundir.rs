@@ -193,7 +193,7 @@ pub fn summary(
         passes: config
             .advance
             .as_ref()
-            .map(|_| PassesSummary::of(engine.pass_records().to_vec())),
+            .map(|_| PassesSummary::of(engine.pass_records().to_vec(), config.offsets_bound_m())),
     }
 }
 

@@ -163,6 +163,32 @@ impl Default for AlignmentConfig {
     }
 }
 
+impl AlignmentConfig {
+    /// The bound on the pan line's range (max − min about its fitted line) that `offsets`
+    /// keeps on every pass, docs/shears.md "The bound under offsets":
+    ///
+    /// ```text
+    /// B = R_ins + (R_floor + R_push) / g
+    /// R_floor = s_soft + max(0, μ) + 4σ           one pass's shortfalls
+    /// R_ins   = 6σ_n + 2.2 σ_d √(face / 100 m)    the unit's error about its fitted line
+    /// ```
+    ///
+    /// From d(p+1) = (1 − g) d(p) − g e(p) − δ(p) + ε(p+1): each pass adds one measurement's
+    /// error, one pass's shortfalls and one pass's push spread (`push_spread_m`), and keeps
+    /// (1 − g) of the rest. 2.2 is the 0.999 quantile of the range of a random walk of 40 to
+    /// 150 steps about its least-squares line, in units of its end's σ (a Monte Carlo of
+    /// 5 000 walks each); 6σ_n and 4σ cover the white noise's and the field's range along a
+    /// face with the same margin. It holds while the corrections stay within
+    /// `max_correction_m`.
+    pub fn offsets_bound_m(&self, floor: &FloorConfig, face_m: f64, push_spread_m: f64) -> f64 {
+        let floor_m =
+            floor.max_soft_m() + floor.shortfall_mean_m.max(0.0) + 4.0 * floor.shortfall_sigma_m;
+        let ins_m = 6.0 * self.ins_noise_sigma_m
+            + 2.2 * self.ins_drift_m_per_100m * (face_m / 100.0).sqrt();
+        ins_m + (floor_m + push_spread_m) / self.gain
+    }
+}
+
 impl FloorConfig {
     /// The largest extra shortfall of a soft zone, m.
     pub fn max_soft_m(&self) -> f64 {

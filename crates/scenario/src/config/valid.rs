@@ -9,6 +9,7 @@ use super::overrides::SupportDifferences;
 use super::schema::Config;
 use super::sections::{ControllerKind, PushProfile, Schedule, StartKind, TuningName};
 use super::shearer::ShearerPlan;
+use super::shears::AlignmentMode;
 
 /// A config that passed [`Config::validate`]; the only kind the engine and services accept.
 #[derive(Debug, Clone, PartialEq)]
@@ -288,6 +289,38 @@ impl ValidConfig {
                 ((t_s / period).floor().max(0.0) as u32).min(self.passes() - 1)
             }
             _ => 0,
+        }
+    }
+
+    /// The bound the pan line's range keeps under `alignment.mode = "offsets"`
+    /// ([`AlignmentConfig::offsets_bound_m`]), m (None under other modes or one pass).
+    pub fn offsets_bound_m(&self) -> Option<f64> {
+        let advance = self.advance.as_ref()?;
+        let alignment = self.alignment.as_ref()?;
+        if alignment.mode != AlignmentMode::Offsets {
+            return None;
+        }
+        let face_m = self.shearer()?.pitch_m * self.face.supports.saturating_sub(1) as f64;
+        Some(alignment.offsets_bound_m(&advance.floor, face_m, self.push_spread_m()))
+    }
+
+    /// How far apart one pass's pushes may end along the face, m. An on/off valve's ram runs
+    /// on for the valve's closing delay at up to its free speed (the rated flow over the
+    /// pushing area), and that run-on is what its target stroke cannot see; a closed loop ends
+    /// each push within the pass tolerance of its plan, so within twice that of another.
+    pub fn push_spread_m(&self) -> f64 {
+        match self.valve.as_ref().filter(|v| v.is_on_off()) {
+            Some(valve) => {
+                let c = self.cylinder.as_mounted();
+                let flow = if valve.max_flow_m3_s > 0.0 {
+                    valve.max_flow_m3_s
+                } else {
+                    let drop = (c.supply_pressure_pa - c.return_pressure_pa).max(0.0);
+                    valve.rated_flow_m3_s * (drop / valve.rated_pressure_drop_pa).sqrt()
+                };
+                flow / c.piston_area_m2 * valve.closing_delay_s
+            }
+            None => 2.0 * self.pass_tolerance_m(),
         }
     }
 

@@ -244,4 +244,45 @@ mod tests {
         c.record.every_pass = 0;
         assert_eq!(refused(c).0, "record.every_pass");
     }
+
+    /// The bound under `offsets` is stated only there; it takes a soft zone's shortfall in
+    /// whole at full gain and twice at half gain, and an on/off valve's run-on in its closing
+    /// delay as the spread of its pushes.
+    #[test]
+    fn offsets_state_a_bound_from_the_floor_the_unit_and_the_valve() {
+        let with = |mode: AlignmentMode, gain: f64, soft_m: f64, c: &mut Config| {
+            c.alignment = Some(AlignmentConfig {
+                mode,
+                gain,
+                ..AlignmentConfig::default()
+            });
+            let floor = &mut c.advance.as_mut().expect("an advance").floor;
+            floor.zones = vec![FloorZone {
+                supports: [2, 4],
+                kind: FloorKind::Soft,
+                shortfall_m: soft_m,
+            }];
+            c.clone().validate().expect("valid").offsets_bound_m()
+        };
+        let mut c = shears(3);
+        assert_eq!(with(AlignmentMode::None, 1.0, 0.005, &mut c), None);
+        assert_eq!(with(AlignmentMode::Neighbours, 1.0, 0.005, &mut c), None);
+        let bound = |gain: f64, soft_m: f64, c: &mut Config| {
+            with(AlignmentMode::Offsets, gain, soft_m, c).expect("stated")
+        };
+        let step = bound(1.0, 0.015, &mut c) - bound(1.0, 0.005, &mut c);
+        assert!((step - 0.010).abs() < 1e-12, "{step}");
+        let step = bound(0.5, 0.015, &mut c) - bound(0.5, 0.005, &mut c);
+        assert!((step - 0.020).abs() < 1e-12, "{step}");
+
+        // The installed on/off valve: 2.5 L/s into the 114.5 cm² annulus for 0.1 s is 21.8 mm.
+        let mut installed = presets::longwall_installed();
+        installed.advance = Some(AdvanceConfig::default());
+        let spread = installed.clone().validate().expect("valid").push_spread_m();
+        assert!((spread - 0.02184).abs() < 1e-4, "{spread}");
+        let proportional = c.clone().validate().expect("valid").push_spread_m();
+        assert!(proportional < 0.005, "{proportional}");
+        let gap = bound(1.0, 0.005, &mut installed) - bound(1.0, 0.005, &mut c);
+        assert!((gap - (spread - proportional)).abs() < 1e-12, "{gap}");
+    }
 }

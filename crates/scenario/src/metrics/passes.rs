@@ -119,10 +119,15 @@ pub struct PassesSummary {
     pub shield_range_worst_mm: f64,
     /// The largest connector force over all passes, N.
     pub max_connector_force_n: f64,
+    /// Under `offsets`, the bound its pan line's range keeps on every pass
+    /// (`ValidConfig::offsets_bound_m`), mm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub offsets_bound_mm: Option<f64>,
 }
 
 impl PassesSummary {
-    pub fn of(records: Vec<PassRecord>) -> Self {
+    /// The summary of `records`, with the bound the run's alignment states (m), if any.
+    pub fn of(records: Vec<PassRecord>, offsets_bound_m: Option<f64>) -> Self {
         let ranges: Vec<f64> = records.iter().map(|r| r.pan.range_mm).collect();
         let worst = |f: fn(&PassRecord) -> f64| records.iter().map(f).fold(0.0, f64::max);
         Self {
@@ -132,8 +137,14 @@ impl PassesSummary {
             shield_range_final_mm: records.last().map_or(0.0, |r| r.shield.range_mm),
             shield_range_worst_mm: worst(|r| r.shield.range_mm),
             max_connector_force_n: worst(|r| r.max_connector_force_n),
+            offsets_bound_mm: offsets_bound_m.map(|b| b * 1e3),
             records,
         }
+    }
+
+    /// Whether every pass kept within the stated bound (None where none is stated).
+    pub fn within_bound(&self) -> Option<bool> {
+        self.offsets_bound_mm.map(|b| self.pan_range_worst_mm <= b)
     }
 }
 
@@ -180,12 +191,17 @@ mod tests {
             web_mean_mm: 800.0,
             web_spread_mm: 0.0,
         };
-        let s = PassesSummary::of(vec![
+        let records = vec![
             record(0, 2.0),
             record(1, 4.0),
             record(2, 6.0),
             record(3, 5.0),
-        ]);
+        ];
+        let s = PassesSummary::of(records.clone(), None);
+        assert_eq!(s.within_bound(), None);
+        let bounded = |b_mm: f64| PassesSummary::of(records.clone(), Some(b_mm * 1e-3));
+        assert_eq!(bounded(6.5).within_bound(), Some(true));
+        assert_eq!(bounded(5.5).within_bound(), Some(false));
         assert!(
             (s.pan_range_trend_mm_per_pass - 1.1).abs() < 1e-9,
             "{}",
