@@ -5,7 +5,7 @@
 # proportional valves, the governor) and for today's practice (`longwall-installed`: on/off
 # valves, a target stroke with neighbour interlocks, the installed sensor). Runs the two sweeps
 # deploy/sweeps/shears-study.toml and shears-study-installed.toml side by side (six points of
-# about 10 minutes each: about 30 minutes on two cores), writes OUT/study.md (the table
+# 10 to 14 minutes each: 30 to 40 minutes on two cores), writes OUT/study.md (the table
 # docs/shears.md holds: the pan line's range after passes 1, 5 and 10, the shield line's and
 # the largest connector force after the last, the stalls declared and the pass of the first,
 # the bound `offsets` states) and one report per practice comparing its three modes pass by

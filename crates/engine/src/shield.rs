@@ -13,7 +13,7 @@
 //! offsets     p̂* = b̂ + y₀ + W + c_j               (c_j from the face computer)
 //! neighbours  p̂* = p̂ + W + clamp(g (p̄ − p̂))      (p̄: mean of own and neighbours' p̂)
 //! ```
-//! with y₀ the stroke a pass starts from and W the web; every correction within ±c_max, and
+//! with y₀ = `start.position_m` (the stroke a full pull returns to) and W the web; every correction within ±c_max, and
 //! the stroke within the ram's travel.
 
 use control::{NeighbourEstimate, Trajectory};
@@ -21,9 +21,11 @@ use scenario::ValidConfig;
 use scenario::config::{AdvanceConfig, AlignmentConfig, AlignmentMode, ShearerPlan};
 use serde::{Deserialize, Serialize};
 
-/// A stroke that fell by less than this made no progress, m.
+/// A stroke that fell by less than this made no progress, m: a stroke sensor's resolution
+/// (the installed sensor's 1 mm quantum).
 const PROGRESS_M: f64 = 1e-3;
-/// How far inside its travel a target stroke stays, m.
+/// How far inside its travel a target stroke stays, m. Assumed: a ram is not driven onto its
+/// end stop.
 const TRAVEL_MARGIN_M: f64 = 5e-3;
 
 /// What a support knows of the shears from its config.
@@ -180,11 +182,28 @@ impl ShieldCycle {
         !matches!(self.phase, AdvancePhase::Pushing | AdvancePhase::Set)
     }
 
-    /// Pass p + 1 begins: its push is next.
+    /// Pass p + 1 begins: its push is next. The pass of t is ⌊t/T⌋, as the face computer and
+    /// the recorder take it (`ValidConfig::pass_at`), so that a support never aims with the
+    /// last pass's corrections because its clock rounded the other way.
     pub fn next_pass_due(&self, rule: &ShieldRule, t_s: f64) -> bool {
         self.phase == AdvancePhase::Set
             && self.pass + 1 < rule.passes
-            && t_s >= rule.pass_start_s(self.pass + 1)
+            && (t_s / rule.period_s).floor() >= f64::from(self.pass + 1)
+    }
+
+    /// Back after a restart: a pull's no-progress clock starts again, for the plant held the
+    /// valve centred while the support was away (the ram did not stall; nobody drove it).
+    pub fn rejoin(&mut self, t_s: f64) {
+        if let AdvancePhase::Pulling { best_at_s, .. } = &mut self.phase {
+            *best_at_s = t_s;
+        }
+    }
+
+    /// Whether `other` is another phase or pass (not the same phase further on), which is
+    /// what a checkpoint must keep at once.
+    pub fn changed_from(&self, other: &Self) -> bool {
+        self.pass != other.pass
+            || std::mem::discriminant(&self.phase) != std::mem::discriminant(&other.phase)
     }
 
     pub fn begin_pass(&mut self) {
@@ -333,6 +352,50 @@ mod tests {
         );
         assert!(c.next_pass_due(&r, r.pass_start_s(1)));
         assert!(!c.next_pass_due(&r, r.pass_start_s(1) - 1.0));
+    }
+
+    /// A support back from a restart in its pull pulls on: the time it was away (the valve
+    /// centred by the plant) is not a pull without progress. Only another phase or pass is a
+    /// change its checkpoint must keep at once.
+    #[test]
+    fn a_pull_resumed_after_an_outage_is_not_taken_for_a_stalled_one() {
+        let r = rule();
+        let pulling = |best_at_s: f64| ShieldCycle {
+            pass: 0,
+            base_m: 0.0,
+            phase: AdvancePhase::Pulling {
+                from_stroke_m: 0.4,
+                best_stroke_m: 0.1,
+                best_at_s,
+            },
+        };
+        // Restored from a checkpoint of t = 50 s, back at t = 60 s with the ram where it was.
+        let mut stale = pulling(50.0);
+        let mut back = pulling(50.0);
+        back.rejoin(60.0);
+        assert!(matches!(
+            stale.step(&r, 60.0, 0.1),
+            CycleStep::Advance { .. }
+        ));
+        assert!(
+            matches!(stale.phase, AdvancePhase::Setting { .. }),
+            "taken as stalled"
+        );
+        assert!(matches!(
+            back.step(&r, 60.0, 0.1),
+            CycleStep::Advance { command_v, lowered: true } if command_v < 0.0
+        ));
+        assert!(
+            matches!(back.phase, AdvancePhase::Pulling { .. }),
+            "pulls on"
+        );
+
+        let further = pulling(60.0);
+        assert!(
+            !further.changed_from(&pulling(50.0)),
+            "the same pull further on"
+        );
+        assert!(stale.changed_from(&pulling(50.0)), "set");
     }
 
     /// Each alignment mode's target for the next push.

@@ -1,7 +1,8 @@
 //! One support's per-tick logic, shared by the in-process engine and the support process so
 //! that both do exactly the same: the lossy-link fault on the neighbour's estimate, the sensor
 //! watch (safe state on a stuck or missing sensor, and back when a lost one returns), the
-//! reference governor (the plan, shaped), and the controller step.
+//! reference governor (the plan, shaped), and the controller step; on a face of many shears
+//! also the shield's advance after each push (`shield`) and each pass's new plan.
 
 use control::governor::GovernorReport;
 use control::{
@@ -137,6 +138,9 @@ impl SupportLogic {
     /// rest, and catches up with the plan; otherwise it is still moving as planned and the
     /// plan goes on. Either way the command blends from the plant's last valid one.
     pub fn take_over(&mut self, joining: &Joining) {
+        if let Some((_, cycle)) = &mut self.shields {
+            cycle.rejoin(joining.t_s);
+        }
         let measured_m = self.pan_of(joining.measured_position_m);
         if joining.missed_ticks > MOVING_GAP_TICKS {
             self.governor.reanchor(joining.t_s, measured_m);

@@ -11,7 +11,8 @@
 //! F_bind = max(0, k (y_bind − y) − c ẏ),
 //! ```
 //! with M the shield's mass, F_μ its sliding friction, and y_bind the stroke at which the
-//! floor stops it (the floor field's shortfall above the stroke it started the pass at). When
+//! floor stops it (the floor field's shortfall above `start.position_m`, the stroke a full pull
+//! returns to). When
 //! the shield is set again its base is b = pan − y. docs/shears.md gives the model's sources.
 
 use crate::cylinder::CylinderState;
@@ -25,10 +26,11 @@ pub struct ShieldParams {
 }
 
 /// The speed over which the sliding friction builds up (tanh), m/s: small against the pull's
-/// tens of mm/s, large enough for RK4 at 0.1 ms (F_μ/(v_μ M) ≈ 800 s⁻¹ at 25 t).
+/// tens of mm/s, large enough for RK4 at 0.1 ms (F_μ/(v_μ M) ≈ 2 000 s⁻¹ at 25 t and μ = 0.4,
+/// so h·rate ≈ 0.2, inside RK4's region). Assumed: no source gives a shield's break-away.
 const FRICTION_SPEED_MPS: f64 = 2e-3;
 /// The floor's stop: stiff against the pull (a 600 kN pull presses it by 0.6 mm) and critically
-/// damped for a 25 t shield.
+/// damped for a 25 t shield. Assumed: a stop, not a measured floor stiffness.
 const BIND_STIFFNESS_N_PER_M: f64 = 1e9;
 const BIND_DAMPING_RATIO: f64 = 1.0;
 

@@ -14,8 +14,8 @@
 //! where a soft zone adds s_zone·w_j and w_j is 1 inside the zone and falls off as a raised
 //! cosine over one correlation length outside it, w = ½(1 + cos(π d/ℓ)) at a distance d < ℓ:
 //! a zone's edge is no sharper than the field itself (a step of s_zone from one pan to the
-//! next would bend the chain by s_zone/L on every pass).
-//! soft floor, a step and binding all entering as this one number: the stroke the pull leaves
+//! next would bend the chain by s_zone/L on every pass). A soft floor, a step and binding all
+//! enter as this one number: the stroke the pull leaves
 //! when the shield stops (docs/shears.md). Seeded; the same seed gives the same floor.
 
 use hydraulics::Rng;

@@ -11,6 +11,15 @@ use super::sections::{PushProfile, Schedule};
 use super::valid::ValidConfig;
 
 impl Config {
+    /// Whether the plant has any part the paper's does not (a valve as built, push resistance,
+    /// a pan chain, a supply): what the plant calls a full-scale face.
+    pub fn is_full_scale(&self) -> bool {
+        self.valve.is_some_and(|v| !v.is_ideal())
+            || self.resistance.is_some()
+            || self.conveyor.is_some()
+            || self.supply.is_some()
+    }
+
     /// Check every range; on success the config is frozen with its fingerprint.
     pub fn validate(self) -> Result<ValidConfig, ConfigError> {
         let c = &self;
@@ -24,11 +33,7 @@ impl Config {
         check_disturbance(c)?;
         super::validate_controller::check_controller(c)?;
         check_runtime(c)?;
-        let full_scale = c.valve.is_some_and(|v| !v.is_ideal())
-            || c.resistance.is_some()
-            || c.conveyor.is_some()
-            || c.supply.is_some();
-        super::economy::check(&c.economy, full_scale)?;
+        super::economy::check(&c.economy, c.is_full_scale())?;
         super::hosts::check(&c.hosts, c.face.supports)?;
 
         let canonical = self.to_toml();

@@ -7,6 +7,10 @@ use super::error::{ConfigError, invalid};
 use super::schema::Config;
 use super::shearer::ShearerPlan;
 
+/// The most passes a run may cut: the floor field holds passes × supports shortfalls (at
+/// 1 024 supports, 80 MB), and ten thousand shears are years of a face.
+pub const MAX_PASSES: u32 = 10_000;
+
 /// The ranges of `[advance]` and `[alignment]`, and what they need of the rest.
 pub(super) fn check(c: &Config) -> Result<(), ConfigError> {
     let plan = ShearerPlan::from_schedule(&c.schedule);
@@ -36,6 +40,15 @@ pub(super) fn check(c: &Config) -> Result<(), ConfigError> {
             "a run cuts at least one pass, got 0",
         ));
     }
+    if plan.passes > MAX_PASSES {
+        return Err(invalid(
+            "schedule.passes",
+            format!(
+                "at most {MAX_PASSES} passes (the floor is drawn for every pass before the run), got {}",
+                plan.passes
+            ),
+        ));
+    }
     let Some(a) = &c.advance else {
         if plan.passes > 1 {
             return Err(invalid(
@@ -54,6 +67,12 @@ pub(super) fn check(c: &Config) -> Result<(), ConfigError> {
         }
         return Ok(());
     };
+    if c.runtime.checkpoint_every_ticks == 0 {
+        return Err(invalid(
+            "runtime.checkpoint_every_ticks",
+            "a support restarted in the shears needs its checkpoint to know its pass and its shield's base: 0 (never) is refused with [advance]",
+        ));
+    }
     positive("advance.shield_mass_kg", a.shield_mass_kg)?;
     positive("advance.floor_friction", a.floor_friction)?;
     non_negative("advance.start_after_s", a.start_after_s)?;
@@ -225,6 +244,15 @@ mod tests {
             ..AlignmentConfig::default()
         });
         assert_eq!(refused(c).0, "alignment.gain");
+
+        assert_eq!(refused(shears(MAX_PASSES + 1)).0, "schedule.passes");
+        let mut c = shears(2);
+        c.runtime.checkpoint_every_ticks = 0;
+        assert_eq!(refused(c).0, "runtime.checkpoint_every_ticks");
+        // The paper's plant cannot take shields: its shearer is refused before the advance.
+        let mut c = shears(2);
+        (c.valve, c.resistance, c.conveyor, c.supply) = (None, None, None, None);
+        assert_eq!(refused(c).0, "schedule.kind");
     }
 
     /// `record.every_pass` thins the trace to every K-th pass and the last; 0 is refused.

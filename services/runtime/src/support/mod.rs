@@ -320,11 +320,15 @@ impl Support {
         }
         stamps.mark(1);
         self.logic.set_alignment(m.alignment_m);
-        let cycle_before = self.logic.cycle().map(|c| (c.pass, c.phase));
+        let cycle_before = self.logic.cycle();
         let (out, report) = self.logic.step(k, t, m.position_m, neighbours);
         // A shield's new phase is saved at once: a support restarted in its advance must know
-        // where the pull began.
-        self.cycle_changed = cycle_before != self.logic.cycle().map(|c| (c.pass, c.phase));
+        // where the pull began. A pull's progress within its phase waits for the next
+        // checkpoint.
+        self.cycle_changed = match (cycle_before, self.logic.cycle()) {
+            (Some(before), Some(after)) => after.changed_from(&before),
+            _ => false,
+        };
         stamps.mark(2);
         if let Some(d) = report.newly_degraded {
             tracing::warn!(

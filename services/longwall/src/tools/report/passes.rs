@@ -24,7 +24,7 @@ pub(super) fn section(page: &mut Page, runs: &[Run], out: &Path) -> Result<()> {
         let at = |f: fn(&scenario::metrics::passes::PassRecord) -> f64| -> Vec<(f64, f64)> {
             p.records
                 .iter()
-                .map(|x| (f64::from(x.pass), f(x)))
+                .map(|x| (f64::from(x.pass + 1), f(x)))
                 .collect()
         };
         series.push((format!("pan: {}", label(r)), at(|x| x.pan.range_mm)));
@@ -75,9 +75,22 @@ fn face_lines(path: &Path) -> Result<Option<Vec<Series>>> {
                     )
                 })
         };
-        let pass = parse(0)? as usize;
-        if by_pass.len() <= pass {
-            by_pass.resize(pass + 1, Vec::new());
+        // The file's passes count from 0 and come in order: a pass is one already seen or
+        // the next.
+        let pass = f
+            .first()
+            .and_then(|v| v.parse::<usize>().ok())
+            .filter(|&p| p <= by_pass.len())
+            .with_context(|| {
+                format!(
+                    "{} line {}: the pass is not the one before or the next ({} so far)",
+                    path.display(),
+                    i + 1,
+                    by_pass.len()
+                )
+            })?;
+        if pass == by_pass.len() {
+            by_pass.push(Vec::new());
         }
         by_pass[pass].push(parse(2)?);
     }
@@ -93,10 +106,38 @@ fn face_lines(path: &Path) -> Result<Option<Vec<Series>>> {
             .map(|p| {
                 let d = line_deviation(&by_pass[p]);
                 (
-                    format!("pass {p}"),
+                    format!("pass {}", p + 1),
                     d.iter().enumerate().map(|(j, x)| (j as f64, *x)).collect(),
                 )
             })
             .collect(),
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// passes.csv's face lines are labelled by pass from 1; a pass out of order (a corrupt or
+    /// foreign file) is refused with its line, not taken as a size.
+    #[test]
+    fn face_lines_read_passes_in_order_and_refuse_others() {
+        let dir =
+            std::env::temp_dir().join(format!("longwall-report-passes-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let path = dir.join("passes.csv");
+        let header = "pass,support,pan_mm,shield_mm,web_mm\n";
+        let rows: String = (0..3)
+            .flat_map(|p| (0..4).map(move |j| format!("{p},{j},{},0,800\n", 800 * p + j)))
+            .collect();
+        std::fs::write(&path, format!("{header}{rows}")).expect("write");
+        let lines = face_lines(&path).expect("read").expect("lines");
+        let labels: Vec<&str> = lines.iter().map(|(l, _)| l.as_str()).collect();
+        assert_eq!(labels, ["pass 1", "pass 2", "pass 3"]);
+
+        std::fs::write(&path, format!("{header}0,0,1,0,800\n1e18,1,1,0,800\n")).expect("write");
+        let err = face_lines(&path).expect_err("refused").to_string();
+        assert!(err.contains("line 3"), "{err}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
 }
