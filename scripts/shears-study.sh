@@ -27,8 +27,8 @@ python3 - "$bin" "$out" <<'PY'
 import csv, json, os, subprocess, sys
 
 bin, out = sys.argv[1], sys.argv[2]
-rows = ['| practice | alignment | pan range after pass 1 / 5 / 10 (mm) | trend (mm/pass) | shield range after 10 (mm) | largest connector force (kN) | stalls (first in pass) | offsets\' bound (mm) | complete |',
-        '|---|---|---|---|---|---|---|---|---|']
+rows = ['| practice | alignment | pan range after pass 1 / 5 / 10 (mm) | worst (mm) | trend (mm/pass) | shield range after 10 (mm) | largest connector force (kN) | stalls (first in pass) | offsets\' bound (mm) | complete |',
+        '|---|---|---|---|---|---|---|---|---|---|']
 for practice, label in [('practice', "today's practice"), ('proposal', "the paper's proposal")]:
     sweep = os.path.join(out, practice)
     points = list(csv.DictReader(open(os.path.join(sweep, 'sweep.csv'))))
@@ -47,8 +47,9 @@ for practice, label in [('practice', "today's practice"), ('proposal', "the pape
         else:
             stalled = '0'
         bound = s['passes'].get('offsets_bound_mm')
-        rows.append('| %s | %s | %s / %s / %s | %+.2f | %.1f | %.0f | %s | %s | %s |' % (
+        rows.append('| %s | %s | %s / %s / %s | %.1f | %+.2f | %.1f | %.0f | %s | %s | %s |' % (
             label, p['alignment.mode'], at(1), at(5), at(10),
+            s['passes']['pan_range_worst_mm'],
             s['passes']['pan_range_trend_mm_per_pass'],
             s['passes']['shield_range_final_mm'],
             s['passes']['max_connector_force_n'] / 1e3,
