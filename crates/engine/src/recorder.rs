@@ -48,7 +48,7 @@ impl NominalPasses {
     }
 
     fn nominal(&self, support: usize, t_s: f64) -> Trajectory {
-        let pass = ((t_s / self.period_s).floor().max(0.0) as u32).min(self.plan.passes - 1);
+        let pass = scenario::config::pass_of(t_s, self.period_s, self.plan.passes);
         let web = self.plan.web_m;
         self.plan.pass_push(
             pass,

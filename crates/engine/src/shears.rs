@@ -71,7 +71,7 @@ impl FaceComputer {
     /// Before tick k at t: at a pass's start, close the pass before it and set the new one's
     /// floor and offsets.
     pub(crate) fn before_tick(&mut self, config: &ValidConfig, t_s: f64, face: &mut Face) {
-        let pass = ((t_s / self.period_s).floor().max(0.0) as u32).min(self.passes - 1);
+        let pass = scenario::config::pass_of(t_s, self.period_s, self.passes);
         if self.pass == Some(pass) {
             return;
         }

@@ -182,13 +182,12 @@ impl ShieldCycle {
         !matches!(self.phase, AdvancePhase::Pushing | AdvancePhase::Set)
     }
 
-    /// Pass p + 1 begins: its push is next. The pass of t is ⌊t/T⌋, as the face computer and
-    /// the recorder take it (`ValidConfig::pass_at`), so that a support never aims with the
-    /// last pass's corrections because its clock rounded the other way.
+    /// Pass p + 1 begins: its push is next. The pass of t is the face computer's
+    /// (`scenario::config::pass_of`), so that a support never aims with the last pass's
+    /// corrections because its clock rounded the other way.
     pub fn next_pass_due(&self, rule: &ShieldRule, t_s: f64) -> bool {
         self.phase == AdvancePhase::Set
-            && self.pass + 1 < rule.passes
-            && (t_s / rule.period_s).floor() >= f64::from(self.pass + 1)
+            && scenario::config::pass_of(t_s, rule.period_s, rule.passes) > self.pass
     }
 
     /// Back after a restart: a pull's no-progress clock starts again, for the plant held the

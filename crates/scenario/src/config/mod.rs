@@ -33,7 +33,7 @@ pub use sections::{
     ControllerConfig, ControllerKind, DisturbanceConfig, FaceConfig, PushProfile, RandomLoad,
     Record, RuntimeConfig, Schedule, Start, StartKind, Timing, TuningName,
 };
-pub use shearer::ShearerPlan;
+pub use shearer::{ShearerPlan, pass_of};
 pub use shears::{
     AdvanceConfig, AlignmentConfig, AlignmentMode, FloorConfig, FloorKind, FloorZone, GRAVITY_MPS2,
 };

@@ -19,6 +19,12 @@ use super::sections::Schedule;
 /// The share of a connector's free angle the plan may use.
 pub const PLAN_BEND_SHARE: f64 = 0.7;
 
+/// The pass that time t belongs to, ⌊t/T⌋ within [0, passes − 1]: the one rule by which the
+/// face computer, the supports, the recorder and the trace split a run into passes.
+pub fn pass_of(t_s: f64, period_s: f64, passes: u32) -> u32 {
+    ((t_s / period_s).floor().max(0.0) as u32).min(passes.saturating_sub(1))
+}
+
 /// The shearer schedule in physical terms.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ShearerPlan {

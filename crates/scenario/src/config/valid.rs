@@ -285,9 +285,7 @@ impl ValidConfig {
     /// The pass that time t belongs to (0 without passes).
     pub fn pass_at(&self, t_s: f64) -> u32 {
         match (self.advance.as_ref(), self.pass_period_s()) {
-            (Some(_), Some(period)) => {
-                ((t_s / period).floor().max(0.0) as u32).min(self.passes() - 1)
-            }
+            (Some(_), Some(period)) => super::shearer::pass_of(t_s, period, self.passes()),
             _ => 0,
         }
     }
@@ -365,7 +363,7 @@ impl TraceRule {
             return true;
         };
         let t = k as f64 * self.dt_s;
-        let pass = ((t / period).floor().max(0.0) as u32).min(self.passes - 1);
+        let pass = super::shearer::pass_of(t, period, self.passes);
         pass.is_multiple_of(self.every_pass) || pass + 1 == self.passes
     }
 }
