@@ -167,14 +167,7 @@ fn hosts_bench_writes_its_report() {
 /// estimates of a running face: ticks that advance and positions on the push.
 #[test]
 fn python_monitor_reads_a_running_face() {
-    let python = std::env::var("LONGWALL_PYTHON").unwrap_or_else(|_| "python3".to_owned());
-    let probe = Command::new(&python)
-        .args(["-c", "import iceoryx2"])
-        .output();
-    assert!(
-        probe.as_ref().is_ok_and(|o| o.status.success()),
-        "{python} cannot import iceoryx2: install it with `python3 -m pip install iceoryx2==0.10.0` (or point LONGWALL_PYTHON at such an interpreter)"
-    );
+    let python = python_with_iceoryx2();
     let face = face_name("pymon");
     let dir = scratch(&face);
     let run_dir = dir.join("run");

@@ -271,3 +271,17 @@ pub fn assert_run_equals_sim(test: &str, scenario: &[&str]) -> serde_json::Value
     let _ = std::fs::remove_dir_all(dir);
     s
 }
+
+/// The Python interpreter with the `iceoryx2` package of the crate's version (0.10.0):
+/// `LONGWALL_PYTHON`, or `python3`; the test fails with how to install it otherwise.
+pub fn python_with_iceoryx2() -> String {
+    let python = std::env::var("LONGWALL_PYTHON").unwrap_or_else(|_| "python3".to_owned());
+    let probe = Command::new(&python)
+        .args(["-c", "import iceoryx2"])
+        .output();
+    assert!(
+        probe.as_ref().is_ok_and(|o| o.status.success()),
+        "{python} cannot import iceoryx2: install it with `python3 -m pip install iceoryx2==0.10.0` (or point LONGWALL_PYTHON at such an interpreter)"
+    );
+    python
+}

@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{ControlInput, ControlOutput, Controller, Takeover};
+use crate::custom::Custom;
 use crate::nnoc::Nnoc;
 use crate::pi::Pi;
 use crate::target_stroke::TargetStroke;
@@ -18,6 +19,18 @@ pub enum AnyController {
     Pi(Pi),
     Nnoc(Nnoc),
     TargetStroke(TargetStroke),
+    /// A controller the user's binary registered (`controller.kind = "custom"`).
+    Custom(Custom),
+}
+
+impl AnyController {
+    /// Why a custom controller was taken out of service (built-in ones never are).
+    pub fn failure(&self) -> Option<&str> {
+        match self {
+            Self::Custom(c) => c.failure(),
+            _ => None,
+        }
+    }
 }
 
 impl Controller for AnyController {
@@ -26,6 +39,7 @@ impl Controller for AnyController {
             Self::Pi(c) => c.step(input),
             Self::Nnoc(c) => c.step(input),
             Self::TargetStroke(c) => c.step(input),
+            Self::Custom(c) => c.step(input),
         }
     }
 
@@ -34,6 +48,7 @@ impl Controller for AnyController {
             Self::Pi(c) => c.nominal_input_gain(),
             Self::Nnoc(c) => c.nominal_input_gain(),
             Self::TargetStroke(c) => c.nominal_input_gain(),
+            Self::Custom(c) => c.nominal_input_gain(),
         }
     }
 
@@ -42,6 +57,7 @@ impl Controller for AnyController {
             Self::Pi(c) => c.resume(takeover),
             Self::Nnoc(c) => c.resume(takeover),
             Self::TargetStroke(c) => c.resume(takeover),
+            Self::Custom(c) => c.resume(takeover),
         }
     }
 }

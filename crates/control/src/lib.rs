@@ -11,6 +11,7 @@
 pub mod any;
 pub mod backstepping;
 pub mod controller;
+pub mod custom;
 pub mod governor;
 pub mod hosmo;
 pub mod nndo;
@@ -28,6 +29,7 @@ pub use controller::{
     ControlInput, ControlOutput, Controller, Estimate, NeighbourEstimate, ResumeBlend, Takeover,
     limit_command,
 };
+pub use custom::{Custom, CustomError, Registry, Setup, SupportController};
 pub use governor::{Governor, GovernorParams, NeighbourView, PanGeometry};
 pub use hosmo::{Hosmo, HosmoForm, HosmoTuning};
 pub use nndo::{Nndo, NndoTuning};

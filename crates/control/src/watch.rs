@@ -56,6 +56,8 @@ pub enum Degradation {
     SensorMissing,
     /// The reading stopped changing while the cylinder should move.
     SensorStuck,
+    /// Its custom controller panicked or commanded a non-finite voltage (`control::custom`).
+    ControllerFailed,
 }
 
 impl Degradation {
@@ -63,6 +65,7 @@ impl Degradation {
         match self {
             Self::SensorMissing => "sensor-missing",
             Self::SensorStuck => "sensor-stuck",
+            Self::ControllerFailed => "controller-failed",
         }
     }
 }
@@ -131,7 +134,12 @@ impl SensorWatch {
             {
                 return self.count_back();
             }
-            Some(Degradation::SensorMissing | Degradation::SensorStuck) => {
+            // The sensor watch never sets a controller's failure (the support's logic does).
+            Some(
+                Degradation::SensorMissing
+                | Degradation::SensorStuck
+                | Degradation::ControllerFailed,
+            ) => {
                 self.back_for = 0;
                 return self.degraded;
             }

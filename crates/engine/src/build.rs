@@ -3,16 +3,85 @@
 //! (shared by the in-process engine and the support process).
 
 use control::{
-    AnyController, Governor, Nnoc, PanGeometry, Pi, SensorTiming, SensorWatch, StallWatch,
-    TargetStroke, Trajectory,
+    AnyController, CustomError, Governor, Nnoc, PanGeometry, Pi, Registry, SensorTiming,
+    SensorWatch, Setup, StallWatch, TargetStroke, Trajectory,
 };
 use scenario::ValidConfig;
 
 use crate::sleep::{SleepRule, WAKE_BAND_M};
 use scenario::config::{ControllerKind, CooperationMode, ShearerPlan};
 
-/// Build support j's controller from the config (shared with the support process).
-pub fn build_controller(config: &ValidConfig, support: usize) -> Option<AnyController> {
+/// Build support j's controller from the config (shared with the support process): a
+/// built-in one, or (`controller.kind = "custom"`) the one `registry` holds under the
+/// config's name. None for open loop.
+pub fn build_controller(
+    config: &ValidConfig,
+    support: usize,
+    registry: &Registry,
+) -> Result<Option<AnyController>, CustomError> {
+    build_controller_on(config, support, registry, false)
+}
+
+/// As [`build_controller`], for a face in lockstep or (`realtime`) on the wall clock.
+pub fn build_controller_on(
+    config: &ValidConfig,
+    support: usize,
+    registry: &Registry,
+    realtime: bool,
+) -> Result<Option<AnyController>, CustomError> {
+    match config.controller.kind {
+        ControllerKind::Custom | ControllerKind::External => {
+            custom_setup(config, support, realtime, |name, setup| {
+                registry.build(name, setup)
+            })
+            .map(|c| Some(AnyController::Custom(c)))
+        }
+        _ => Ok(built_in_controller(config, support)),
+    }
+}
+
+/// Run `with` on the custom controller's name and its setup for support j.
+pub fn custom_setup<T>(
+    config: &ValidConfig,
+    support: usize,
+    realtime: bool,
+    with: impl FnOnce(&str, &Setup<'_>) -> Result<T, CustomError>,
+) -> Result<T, CustomError> {
+    let external = config
+        .controller
+        .external
+        .as_ref()
+        .filter(|_| config.controller.kind == ControllerKind::External);
+    let named = match external {
+        // An external controller is the runtime's own (`control::custom::EXTERNAL`), built
+        // from its table.
+        Some(e) => toml::Table::try_from(e)
+            .ok()
+            .map(|table| (control::custom::EXTERNAL, table)),
+        None => config.controller.custom_controller(),
+    };
+    let Some((name, table)) = named else {
+        // Validation refuses a custom kind without a named table.
+        return Err(CustomError::Unknown {
+            name: String::new(),
+            known: "(the config names none)".to_owned(),
+        });
+    };
+    with(
+        name,
+        &Setup {
+            support,
+            supports: config.face.supports,
+            dt_s: config.timing.dt_control_s,
+            command_limit_v: config.command_limit_v(),
+            realtime,
+            table: &table,
+        },
+    )
+}
+
+/// Support j's built-in controller (None for open loop and custom).
+fn built_in_controller(config: &ValidConfig, support: usize) -> Option<AnyController> {
     let dt = config.timing.dt_control_s;
     // Only the paper's law couples to the previous support's plan.
     let previous = support
@@ -40,7 +109,7 @@ pub fn build_controller(config: &ValidConfig, support: usize) -> Option<AnyContr
         ControllerKind::TargetStroke => {
             Some(AnyController::TargetStroke(target_stroke(config, support)))
         }
-        ControllerKind::OpenLoop => None,
+        ControllerKind::OpenLoop | ControllerKind::Custom | ControllerKind::External => None,
     }
 }
 

@@ -14,7 +14,7 @@ use sha2::{Digest, Sha256};
 
 const MAGIC: &[u8; 4] = b"LWCK";
 /// Bump on any change of the layout or of a serialised controller type.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 const HEADER_LEN: usize = 4 + 4 + 8 + 8 + 8 + 8 + 8;
 
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -164,7 +164,9 @@ mod tests {
     /// Support 1's NNOC (which holds support 0's plan), 0.5 s into its push.
     fn stepped(config: scenario::Config) -> AnyController {
         let config = config.validate().expect("valid");
-        let mut c = crate::build_controller(&config, 1).expect("nnoc");
+        let mut c = crate::build_controller(&config, 1, &control::Registry::new())
+            .expect("built")
+            .expect("nnoc");
         let plan = config.trajectory(1);
         for k in 0..500 {
             c.step(&ControlInput::on_plan(

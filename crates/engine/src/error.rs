@@ -14,4 +14,6 @@ pub enum EngineError {
     BadOrder(usize),
     #[error(transparent)]
     Face(#[from] hydraulics::FaceError),
+    #[error(transparent)]
+    Custom(#[from] control::CustomError),
 }

@@ -20,9 +20,10 @@ mod shears;
 pub mod shield;
 mod sleep;
 pub mod support;
+pub mod support_io;
 mod supports;
 
-pub use build::build_controller;
+pub use build::{build_controller, build_controller_on, custom_setup};
 pub use error::EngineError;
 pub use local::LocalSupports;
 pub use supports::{Supports, TickInput, TickOutputs};
@@ -62,7 +63,16 @@ pub struct Engine {
 impl Engine {
     /// An engine with its supports in this process (controllers, or the open-loop table).
     pub fn new(config: ValidConfig, input: Option<InputTable>) -> Result<Self, EngineError> {
-        let local = LocalSupports::new(&config, input)?;
+        Self::with_registry(config, input, &control::Registry::new())
+    }
+
+    /// As [`Self::new`], with the custom controllers `registry` holds.
+    pub fn with_registry(
+        config: ValidConfig,
+        input: Option<InputTable>,
+        registry: &control::Registry,
+    ) -> Result<Self, EngineError> {
+        let local = LocalSupports::with_registry(&config, input, registry)?;
         let mut engine = Self::external(config)?;
         engine.local = Some(local);
         Ok(engine)

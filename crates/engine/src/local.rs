@@ -1,6 +1,6 @@
 //! The supports of `longwall sim`: every controller in this process, or an open-loop table.
 
-use control::{ControlOutput, NeighbourEstimate};
+use control::{ControlOutput, NeighbourEstimate, Registry};
 use scenario::config::ControllerKind;
 use scenario::{InputTable, ValidConfig};
 
@@ -29,7 +29,17 @@ pub struct LocalSupports {
 }
 
 impl LocalSupports {
+    /// The built-in controllers of the config (or its open-loop table).
     pub fn new(config: &ValidConfig, input: Option<InputTable>) -> Result<Self, EngineError> {
+        Self::with_registry(config, input, &Registry::new())
+    }
+
+    /// As [`Self::new`], with the custom controllers `registry` holds.
+    pub fn with_registry(
+        config: &ValidConfig,
+        input: Option<InputTable>,
+        registry: &Registry,
+    ) -> Result<Self, EngineError> {
         let n = config.face.supports;
         let drivers = match (config.controller.kind, input) {
             (ControllerKind::OpenLoop, Some(table)) => Drivers::OpenLoop(table),
@@ -37,10 +47,12 @@ impl LocalSupports {
             (kind, Some(_)) => return Err(EngineError::UnexpectedInput(kind)),
             (_, None) => Drivers::Controllers {
                 logic: (0..n)
-                    .filter_map(|j| {
-                        build_controller(config, j).map(|c| SupportLogic::new(config, j, c))
+                    .map(|j| {
+                        Ok(build_controller(config, j, registry)?
+                            .map(|c| SupportLogic::new(config, j, c)))
                     })
-                    .collect(),
+                    .filter_map(Result::transpose)
+                    .collect::<Result<_, EngineError>>()?,
                 published: vec![None; n],
                 order: (0..n).collect(),
             },
@@ -77,6 +89,16 @@ impl LocalSupports {
 
 impl Supports for LocalSupports {
     type Error = EngineError;
+
+    fn controller_failure(&self, support: usize) -> Option<String> {
+        match &self.drivers {
+            Drivers::Controllers { logic, .. } => logic
+                .iter()
+                .find(|l| l.support() == support)
+                .and_then(|l| l.controller().failure().map(str::to_owned)),
+            Drivers::OpenLoop(_) => None,
+        }
+    }
 
     fn exchange(
         &mut self,

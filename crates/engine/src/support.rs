@@ -12,39 +12,11 @@ use control::{
 use hydraulics::Rng;
 use scenario::ValidConfig;
 
+pub use crate::support_io::{Joining, StepReport};
+
 use crate::build::{Renew, pan_geometry, sleep_rule};
 use crate::shield::{CycleStep, ShieldCycle, ShieldRule};
 use crate::sleep::{Asleep, SleepRule};
-
-/// What a tick's step says besides the output.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct StepReport {
-    /// The previous neighbour's estimate of tick k−1 was not there (missing, lost, or none
-    /// sent).
-    pub neighbour_stale: bool,
-    /// Set on the tick the sensor watch declared the sensor failed.
-    pub newly_degraded: Option<Degradation>,
-    /// Set on the tick a lost sensor's readings came back and the support took over again.
-    pub recovered: bool,
-    /// What the governor tells the neighbours.
-    pub governor: GovernorReport,
-    /// Set on the tick the support declared its ram stalled, or a stalled ram moved again.
-    pub stall: Option<StallEvent>,
-    /// Set on the tick a stalled support was left behind (not freed in time).
-    pub left_behind: bool,
-}
-
-/// A support taking over a running face (a restart): what it learns from the plant.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Joining {
-    pub tick: u64,
-    pub t_s: f64,
-    pub measured_position_m: f64,
-    /// The last valid command the plant applied for this support, V.
-    pub last_command_v: f64,
-    /// Ticks the plant went without a command from this support (its ram held meanwhile).
-    pub missed_ticks: u32,
-}
 
 /// How long a ram may have gone without commands before a support taking over treats it as
 /// held (at rest) rather than still moving as planned, ticks.
@@ -124,8 +96,17 @@ impl SupportLogic {
         &self.controller
     }
 
+    /// Which support this is.
+    pub fn support(&self) -> usize {
+        self.support
+    }
+
     pub fn degraded(&self) -> Option<Degradation> {
-        self.watch.degraded()
+        self.watch.degraded().or_else(|| {
+            self.controller
+                .failure()
+                .map(|_| Degradation::ControllerFailed)
+        })
     }
 
     /// The plan's position at `t_s` (what the support was asked to be at), m.
@@ -214,6 +195,7 @@ impl SupportLogic {
         }
         let neighbour_stale = self.support > 0 && tick > 0 && neighbours[0].is_none();
         let before = self.watch.degraded();
+        let controller_failed = self.controller.failure().is_some();
         // The reference the support tracked last tick: where the ram should be heading.
         let now = self
             .watch
@@ -276,7 +258,10 @@ impl SupportLogic {
         let stall = StallEvent::between(self.last_output.stalled, out.stalled);
         let left_behind = out.left_behind && !self.last_output.left_behind;
         self.last_output = out;
-        let newly_degraded = if before.is_none() { now } else { None };
+        let newly_degraded = if before.is_none() { now } else { None }.or_else(|| {
+            (!controller_failed && self.controller.failure().is_some())
+                .then_some(Degradation::ControllerFailed)
+        });
         (
             out,
             StepReport {

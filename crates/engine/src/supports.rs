@@ -36,4 +36,10 @@ pub trait Supports {
         out: &mut TickOutputs,
         meanwhile: &mut dyn FnMut() -> Result<(), Self::Error>,
     ) -> Result<(), Self::Error>;
+
+    /// Why support j's controller was taken out of service, where this side knows it (the
+    /// controllers run here); a support in another process logs it itself.
+    fn controller_failure(&self, _support: usize) -> Option<String> {
+        None
+    }
 }

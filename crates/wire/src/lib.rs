@@ -15,11 +15,14 @@
 //!   support sends one sample and receives one per tick; its neighbours' estimates reach it
 //!   through the plant's slice. Each command service has one publisher: its owner;
 //! - the wake-up is the [`sync::LockstepBlock`]: the plant bumps one futex word per tick, each
-//!   support bumps a done counter after it has published; the last one wakes the plant.
+//!   support bumps a done counter after it has published; the last one wakes the plant;
+//! - a controller in another process is asked over request-response services of its own
+//!   ([`external`]), outside the face's namespace.
 //!
 //! Any change to a message layout bumps its type name and [`PROTOCOL_VERSION`].
 
 pub mod error;
+pub mod external;
 pub mod hosts;
 pub mod messages;
 pub mod ports;

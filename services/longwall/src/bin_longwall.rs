@@ -1,8 +1,5 @@
 //! `longwall`: the command line of the longwall simulator and runtime.
 
-use clap::Parser;
-
 fn main() -> std::process::ExitCode {
-    runtime::init_logging();
-    runtime::exit_with(longwall::cli::dispatch(longwall::cli::Cli::parse()))
+    longwall::main_with(control::Registry::new())
 }

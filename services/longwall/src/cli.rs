@@ -1,5 +1,5 @@
 //! The command line: the commands and what each one calls. Argument structs of the scenario
-//! commands live in [`crate::args`], those of the tools beside the tools.
+//! commands live in the `args` module, those of the tools beside the tools.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -51,6 +51,10 @@ pub enum Command {
         /// The face name (as given to `longwall run --face`).
         face: String,
     },
+    /// One support's controller, started by the supervisor of a binary with custom
+    /// controllers (`longwall::main_with`) in place of `longwall-support`.
+    #[command(hide = true)]
+    Support(runtime::support::SupportArgs),
     /// Validate a config file and print its fingerprint.
     Check {
         /// The config file (TOML).
@@ -61,6 +65,9 @@ pub enum Command {
 pub fn dispatch(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Sim(args) => crate::sim::run(&args),
+        Command::Support(args) => {
+            runtime::support::main_with(&args, crate::controllers::registry())
+        }
         Command::Run(args) => crate::run::run(&args),
         Command::Sweep(args) => crate::sweep::run(&args),
         Command::Host(args) => crate::run::host(&args),
@@ -96,6 +103,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         }
         Command::Check { config } => {
             let valid = runtime::config::load(&config)?;
+            crate::controllers::preflight(&valid)?;
             println!(
                 "{}: valid, preset {}, {} supports, {} ticks, fingerprint {}",
                 config.display(),

@@ -5,9 +5,13 @@
 
 pub mod args;
 pub mod cli;
+pub mod controllers;
+pub mod entry;
 pub mod progress;
 pub mod run;
 pub mod sim;
 pub mod sweep;
 pub mod table;
 pub mod tools;
+
+pub use entry::main_with;

@@ -25,6 +25,8 @@ fn prepare(
         print!("{}", config.to_toml());
         return Ok(None);
     }
+    crate::controllers::preflight(&config)?;
+    let support_command = crate::controllers::support_command(&config)?;
     let kills = face
         .kill
         .iter()
@@ -40,6 +42,7 @@ fn prepare(
         command: std::env::args().collect::<Vec<_>>().join(" "),
         host: host.map(|(name, _)| name.to_owned()),
         link_delay_us: host.map_or(0, |(_, delay)| delay),
+        support_command,
     };
     Ok(Some((config, options)))
 }

@@ -25,6 +25,7 @@ pub fn run(args: &SimArgs) -> Result<ExitCode> {
         print!("{}", config.to_toml());
         return Ok(ExitCode::SUCCESS);
     }
+    crate::controllers::preflight(&config)?;
     let input = crate::args::read_input(&args.scenario, &config)?;
     // Ctrl-C from here on stops at the next tick and still writes the run directory.
     let stop = runtime::signals::stop_flag();
@@ -61,7 +62,11 @@ pub fn simulate(
     stop: &AtomicBool,
     progress: &mut dyn Progress,
 ) -> Result<Summary> {
-    let mut supports = InProcess(LocalSupports::new(config, input)?);
+    let mut supports = InProcess(LocalSupports::with_registry(
+        config,
+        input,
+        crate::controllers::registry(),
+    )?);
     let mut engine = Engine::external(config.clone())?;
     rundir::write_text(dir, "config.toml", &config.to_toml())?;
     tracing::info!(preset = %config.preset, controller = config.controller_label(), supports = config.face.supports, ticks = config.ticks(), dir = %dir.display(), "sim starting");

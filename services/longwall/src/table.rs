@@ -13,6 +13,10 @@ const RIG_NNOC: [[f64; 3]; 3] = [[0.51, 3.95, 0.74], [0.55, 4.44, 0.89], [0.44, 
 
 fn paper_row(preset: &str, controller: &str, support: usize) -> Option<[f64; 3]> {
     let pi = controller == "pi";
+    // The paper has figures for its PI and its NNOC only (a tuning of NNOC is still NNOC).
+    if !pi && !controller.starts_with("nnoc") {
+        return None;
+    }
     match preset {
         "paper-sine" if support == 0 => Some(if pi { SINE_PI } else { SINE_NNOC }),
         "paper-rig" if support < 3 => Some(if pi {

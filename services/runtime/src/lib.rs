@@ -1,7 +1,8 @@
 //! The face runtime: what the processes of a running face do (docs/architecture.md).
 //! - [`plant`]: `longwall-plant`, the one physical simulation of the face, in lockstep (or on the
 //!   wall clock) with its supports over the wire;
-//! - [`support`]: `longwall-support --id j`, one support's controller;
+//! - [`support`]: `longwall-support --id j`, one support's controller; [`external`]: its link to
+//!   a controller in another process;
 //! - [`supervisor`]: `longwall run`, which starts, restarts and reaps them;
 //! - [`rundir`]: the run directory every run writes; [`ticks`]: the one tick loop that `sim`,
 //!   the plant and the benchmarks share.
@@ -13,6 +14,7 @@
 pub mod args;
 pub mod clock;
 pub mod config;
+pub mod external;
 pub mod joining;
 pub mod plant;
 pub mod progress;

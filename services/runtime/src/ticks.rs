@@ -53,6 +53,7 @@ pub fn run<S: Supports<Error = anyhow::Error>>(
     // Wall-clock pace: when tick 0 would have started had it been on the clock.
     let mut clock_zero: Option<Instant> = None;
     let (mut stall_alarm, mut left_alarm) = (Alarm::default(), Alarm::default());
+    let mut degraded_seen = 0;
     while !engine.is_done() && !stop.load(Ordering::Relaxed) {
         let k = engine.tick();
         if let Pace::WallClock { period } = pace
@@ -90,6 +91,7 @@ pub fn run<S: Supports<Error = anyhow::Error>>(
             &engine.faults().left_behind,
             "left behind: stalled and not freed within controller.stall_watch.left_behind_after_s (with conveyor.drag_share_of_rating its neighbours go around it, without it they wait)",
         );
+        degraded_seen = name_failed_controllers(&engine.faults().degraded, degraded_seen, supports);
     }
     if let Some((last, rows)) = engine.finish()
         && trace_rule.records(last)
@@ -140,6 +142,33 @@ impl<S: Supports<Error = engine::EngineError>> Supports for InProcess<S> {
         self.0.exchange(input, out, &mut || Ok(()))?;
         Ok(())
     }
+
+    fn controller_failure(&self, support: usize) -> Option<String> {
+        self.0.controller_failure(support)
+    }
+}
+
+/// A `WARN` for each support among `degraded[seen..]` whose custom controller failed, with why
+/// where `supports` knows it (in-process; a support process logs it itself); returns the new
+/// count seen.
+fn name_failed_controllers<S: Supports + ?Sized>(
+    degraded: &[scenario::summary::Degraded],
+    seen: usize,
+    supports: &S,
+) -> usize {
+    let failed = control::watch::Degradation::ControllerFailed.as_str();
+    for d in degraded[seen..].iter().filter(|d| d.reason == failed) {
+        let why = supports
+            .controller_failure(d.support)
+            .unwrap_or_else(|| "its process says why".to_owned());
+        tracing::warn!(
+            support = d.support,
+            tick = d.tick,
+            "support {}: its controller failed ({why}); valve centred for the rest of the run",
+            d.support
+        );
+    }
+    degraded.len()
 }
 
 /// One kind of stall alarm on the terminal: each support named once, at its first event (a ram

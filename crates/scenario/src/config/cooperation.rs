@@ -88,7 +88,11 @@ impl CooperationConfig {
     pub fn lead_band_for(&mut self, kind: ControllerKind) {
         let (slow, hold) = match kind {
             ControllerKind::Pi => (PI_LEAD_SLOW_M, PI_LEAD_HOLD_M),
-            ControllerKind::Nnoc | ControllerKind::OpenLoop | ControllerKind::TargetStroke => {
+            ControllerKind::Nnoc
+            | ControllerKind::OpenLoop
+            | ControllerKind::TargetStroke
+            | ControllerKind::Custom
+            | ControllerKind::External => {
                 let g = GovernorParams::default();
                 (g.lead_slow_m, g.lead_hold_m)
             }

@@ -30,8 +30,8 @@ pub use hosts::HostSpec;
 pub use overrides::{Override, SupportDifferences};
 pub use schema::{Config, SUPPORTS_CEILING};
 pub use sections::{
-    ControllerConfig, ControllerKind, DisturbanceConfig, FaceConfig, PushProfile, RandomLoad,
-    Record, RuntimeConfig, Schedule, Start, StartKind, Timing, TuningName,
+    ControllerConfig, ControllerKind, DisturbanceConfig, ExternalController, FaceConfig,
+    PushProfile, RandomLoad, Record, RuntimeConfig, Schedule, Start, StartKind, Timing, TuningName,
 };
 pub use shearer::{ShearerPlan, pass_of};
 pub use shears::{

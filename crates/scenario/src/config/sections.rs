@@ -195,6 +195,34 @@ pub enum ControllerKind {
     /// Today's practice: an on/off push to a target stroke behind the shearer, with neighbour
     /// interlocks (`control::target_stroke`, docs/practice.md).
     TargetStroke,
+    /// A controller the running binary registered (`[controller.custom]`, docs/custom.md).
+    Custom,
+    /// A controller in another process, asked over iceoryx2 every tick
+    /// (`[controller.external]`, docs/custom.md).
+    External,
+}
+
+/// `[controller.external]`: where a controller in another process is reached.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExternalController {
+    /// Its services are `longwall-ext/<channel>/support/<j>`, under the file prefix
+    /// `iox2_lw_ext-<channel>_`: 1 to 44 characters from [A-Za-z0-9_-].
+    pub channel: String,
+    /// How long a support waits at start for the process to answer its probe, s.
+    #[serde(default = "default_startup_timeout_s")]
+    pub startup_timeout_s: f64,
+    /// How long a support waits for a tick's answer before its controller has failed, ms.
+    #[serde(default = "default_answer_timeout_ms")]
+    pub answer_timeout_ms: f64,
+}
+
+fn default_startup_timeout_s() -> f64 {
+    10.0
+}
+
+fn default_answer_timeout_ms() -> f64 {
+    1000.0
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -219,7 +247,7 @@ impl TuningName {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerConfig {
     pub kind: ControllerKind,
@@ -238,12 +266,29 @@ pub struct ControllerConfig {
     /// face does then (absent: `StallParams::default()`: 3 s without 5 mm, the face goes on).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stall_watch: Option<control::StallParams>,
+    /// A custom controller's table: `name` (what the binary registered it as) and its own
+    /// keys, which only it reads (and which enter the fingerprint like every other key).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub custom: Option<toml::Table>,
+    /// Where an external controller is reached (kind `external`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub external: Option<ExternalController>,
 }
 
 impl ControllerConfig {
     /// The stall watch's settings in force.
     pub fn stall_params(&self) -> control::StallParams {
         self.stall_watch.unwrap_or_default()
+    }
+
+    /// A custom controller's name and its own keys (all but `name`), when the kind is custom
+    /// and the table names one (validation makes sure of both).
+    pub fn custom_controller(&self) -> Option<(&str, toml::Table)> {
+        let table = self.custom.as_ref()?;
+        let name = table.get("name")?.as_str()?;
+        let mut own = table.clone();
+        own.remove("name");
+        Some((name, own))
     }
 
     /// The target-stroke practice's settings in force.

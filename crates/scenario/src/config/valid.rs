@@ -47,6 +47,8 @@ impl ValidConfig {
             (ControllerKind::Pi, _) => "pi",
             (ControllerKind::OpenLoop, _) => "open-loop",
             (ControllerKind::TargetStroke, _) => "target-stroke",
+            (ControllerKind::Custom, _) => "custom",
+            (ControllerKind::External, _) => "external",
             (ControllerKind::Nnoc, TuningName::Paper) => "nnoc-paper",
             (ControllerKind::Nnoc, TuningName::Robust) => "nnoc-robust",
             (ControllerKind::Nnoc, TuningName::Longwall) => "nnoc-longwall",
@@ -61,7 +63,8 @@ impl ValidConfig {
             ControllerKind::Nnoc => self.controller.nnoc.command_limit_v,
             ControllerKind::Pi => self.controller.pi.command_limit_v,
             ControllerKind::TargetStroke => self.controller.target_stroke_params().command_v,
-            ControllerKind::OpenLoop => self
+            // A custom controller is held to the valve's limit as an open-loop table is.
+            ControllerKind::OpenLoop | ControllerKind::Custom | ControllerKind::External => self
                 .controller
                 .pi
                 .command_limit_v

@@ -42,6 +42,8 @@ pub(super) fn check_controller(c: &Config) -> Result<(), ConfigError> {
             "is the target-stroke practice's table; set controller.kind = \"target-stroke\" or leave it out",
         ));
     }
+    check_custom(c)?;
+    check_external(c)?;
     let stall = c.controller.stall_params();
     positive("controller.stall_watch.window_s", stall.window_s)?;
     positive(
@@ -54,6 +56,59 @@ pub(super) fn check_controller(c: &Config) -> Result<(), ConfigError> {
     )?;
     c.cooperation.check(c.conveyor.is_some())?;
     Ok(())
+}
+
+/// A custom controller names itself in its table; its own keys are its own to check (when the
+/// binary builds it, before anything runs).
+fn check_custom(c: &Config) -> Result<(), ConfigError> {
+    match (c.controller.kind, &c.controller.custom) {
+        (ControllerKind::Custom, None) => Err(invalid(
+            "controller.custom",
+            "is missing: controller.kind = \"custom\" needs a [controller.custom] table with the registered `name`",
+        )),
+        (ControllerKind::Custom, Some(table)) => match table.get("name") {
+            Some(toml::Value::String(name)) if !name.is_empty() => Ok(()),
+            Some(_) => Err(invalid(
+                "controller.custom.name",
+                "must be a non-empty string",
+            )),
+            None => Err(invalid(
+                "controller.custom.name",
+                "is missing: the name the binary registered the controller under",
+            )),
+        },
+        (_, Some(_)) => Err(invalid(
+            "controller.custom",
+            "is a custom controller's table; set controller.kind = \"custom\" or leave it out",
+        )),
+        (_, None) => Ok(()),
+    }
+}
+
+/// An external controller's channel names files and services; its timeouts are positive.
+fn check_external(c: &Config) -> Result<(), ConfigError> {
+    match (c.controller.kind, &c.controller.external) {
+        (ControllerKind::External, None) => Err(invalid(
+            "controller.external",
+            "is missing: controller.kind = \"external\" needs a [controller.external] table with its `channel`",
+        )),
+        (ControllerKind::External, Some(e)) => {
+            let good = |ch: char| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-';
+            if e.channel.is_empty() || e.channel.len() > 44 || !e.channel.chars().all(good) {
+                return Err(invalid(
+                    "controller.external.channel",
+                    format!("`{}`: use 1 to 44 characters from [A-Za-z0-9_-]", e.channel),
+                ));
+            }
+            positive("controller.external.startup_timeout_s", e.startup_timeout_s)?;
+            positive("controller.external.answer_timeout_ms", e.answer_timeout_ms)
+        }
+        (_, Some(_)) => Err(invalid(
+            "controller.external",
+            "is an external controller's table; set controller.kind = \"external\" or leave it out",
+        )),
+        (_, None) => Ok(()),
+    }
 }
 
 /// A controller that meters (NNOC, PI) needs a valve that meters: an on/off valve only opens
@@ -265,5 +320,101 @@ mod tests {
             Config::from_toml(&bad).is_err(),
             "an unknown on_stall is refused"
         );
+    }
+}
+
+/// The custom and external controllers' tables.
+#[cfg(test)]
+mod custom_and_external {
+    use super::super::error::ConfigError;
+    use super::super::schema::Config;
+    use crate::presets;
+
+    fn refused(config: Config) -> (String, String) {
+        match config.validate() {
+            Err(ConfigError::Invalid { field, message }) => (field, message),
+            other => panic!("expected a refusal naming a field, got {other:?}"),
+        }
+    }
+
+    fn custom(table: Option<&str>) -> Config {
+        let mut c = presets::paper_rig();
+        c.controller.kind = super::super::sections::ControllerKind::Custom;
+        c.controller.custom = table.map(|t| t.parse().expect("table"));
+        c
+    }
+
+    #[test]
+    fn a_custom_controller_needs_its_named_table_and_nothing_else_may_carry_one() {
+        assert_eq!(refused(custom(None)).0, "controller.custom");
+        assert_eq!(
+            refused(custom(Some("gain = 1.0"))).0,
+            "controller.custom.name"
+        );
+        assert_eq!(
+            refused(custom(Some("name = 3"))).0,
+            "controller.custom.name"
+        );
+        assert_eq!(
+            refused(custom(Some("name = \"\""))).0,
+            "controller.custom.name"
+        );
+        let mut pi_with_table = custom(Some("name = \"pid\""));
+        pi_with_table.controller.kind = super::super::sections::ControllerKind::Pi;
+        let (field, message) = refused(pi_with_table);
+        assert_eq!(field, "controller.custom");
+        assert!(message.contains("kind = \"custom\""), "{message}");
+    }
+
+    #[test]
+    fn a_custom_controller_s_own_keys_survive_printing_and_enter_the_fingerprint() {
+        let c = custom(Some("name = \"pid\"\nkp = 800.0\n[inner]\nk = [1, 2]"));
+        let v = c.clone().validate().expect("valid");
+        let (name, own) = v.controller.custom_controller().expect("named");
+        assert_eq!(name, "pid");
+        assert!(own.get("name").is_none() && own.get("kp").is_some() && own.get("inner").is_some());
+        let printed = v.to_toml();
+        let back: Config = toml::from_str(&printed).expect("parses");
+        assert_eq!(
+            back.validate().expect("valid").fingerprint(),
+            v.fingerprint()
+        );
+        let other = custom(Some("name = \"pid\"\nkp = 801.0\n[inner]\nk = [1, 2]"))
+            .validate()
+            .expect("valid");
+        assert_ne!(other.fingerprint(), v.fingerprint());
+    }
+
+    fn external(channel: &str, answer_ms: f64) -> Config {
+        let mut c = presets::paper_rig();
+        c.controller.kind = super::super::sections::ControllerKind::External;
+        c.controller.external = Some(super::super::sections::ExternalController {
+            channel: channel.to_owned(),
+            startup_timeout_s: 10.0,
+            answer_timeout_ms: answer_ms,
+        });
+        c
+    }
+
+    #[test]
+    fn an_external_controller_needs_a_channel_that_can_name_files_and_positive_timeouts() {
+        external("pi", 1000.0).validate().expect("valid");
+        let mut none = external("pi", 1000.0);
+        none.controller.external = None;
+        assert_eq!(refused(none).0, "controller.external");
+        for bad in ["", "a/b", "über", &"x".repeat(45)] {
+            assert_eq!(
+                refused(external(bad, 1000.0)).0,
+                "controller.external.channel",
+                "{bad}"
+            );
+        }
+        assert_eq!(
+            refused(external("pi", 0.0)).0,
+            "controller.external.answer_timeout_ms"
+        );
+        let mut nnoc = external("pi", 1000.0);
+        nnoc.controller.kind = super::super::sections::ControllerKind::Nnoc;
+        assert_eq!(refused(nnoc).0, "controller.external");
     }
 }

@@ -75,6 +75,8 @@ pub(crate) fn base(preset: &str, supports: usize, schedule: Schedule) -> Config 
             sensor_watch: control::SensorWatchParams::default(),
             target_stroke: None,
             stall_watch: None,
+            custom: None,
+            external: None,
         },
         cooperation: paper_cooperation(),
         record: Record {

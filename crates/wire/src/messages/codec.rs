@@ -15,12 +15,14 @@ use super::layout::{
 const DEGRADATION_NONE: u32 = 0;
 const DEGRADATION_MISSING: u32 = 1;
 const DEGRADATION_STUCK: u32 = 2;
+const DEGRADATION_CONTROLLER: u32 = 3;
 
 fn degradation_code(d: Option<Degradation>) -> u32 {
     match d {
         None => DEGRADATION_NONE,
         Some(Degradation::SensorMissing) => DEGRADATION_MISSING,
         Some(Degradation::SensorStuck) => DEGRADATION_STUCK,
+        Some(Degradation::ControllerFailed) => DEGRADATION_CONTROLLER,
     }
 }
 
@@ -145,6 +147,7 @@ impl Command {
             DEGRADATION_NONE => None,
             DEGRADATION_MISSING => Some(Degradation::SensorMissing),
             DEGRADATION_STUCK => Some(Degradation::SensorStuck),
+            DEGRADATION_CONTROLLER => Some(Degradation::ControllerFailed),
             other => return Err(Rejected::Degradation(other)),
         };
         if !self.command_v.is_finite() {

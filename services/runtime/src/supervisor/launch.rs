@@ -67,7 +67,10 @@ impl Supervisor {
         } else {
             Some(children::sibling_binary("longwall-host")?)
         };
-        let support_bin = children::sibling_binary("longwall-support")?;
+        let (support_bin, support_prefix) = match &options.support_command {
+            Some((bin, prefix)) => (bin.clone(), prefix.clone()),
+            None => (children::sibling_binary("longwall-support")?, Vec::new()),
+        };
         let stale = cleanup_face(&face, false);
         if stale > 0 {
             tracing::info!(stale, "removed resources of dead iceoryx2 nodes");
@@ -159,6 +162,7 @@ impl Supervisor {
             first: *local.start(),
             supports: Vec::with_capacity(local.clone().count()),
             support_bin,
+            support_prefix,
             support_args,
             kills,
             stop,

@@ -54,6 +54,10 @@ pub struct RunOptions {
     pub host: Option<String>,
     /// Benchmark only: the host agent holds each frame it sends this long, µs.
     pub link_delay_us: u64,
+    /// The binary and the leading arguments that start a support, when it is not the runtime's
+    /// `longwall-support` beside this executable: a binary with custom controllers starts its
+    /// own (`longwall::main_with`).
+    pub support_command: Option<(PathBuf, Vec<std::ffi::OsString>)>,
 }
 
 /// The face name both ends of a face across hosts agree on without being told: from the
@@ -148,6 +152,8 @@ pub struct Supervisor {
     first: usize,
     supports: Vec<(String, Child)>,
     support_bin: PathBuf,
+    /// Arguments before the support's own (the subcommand of a binary with custom controllers).
+    support_prefix: Vec<std::ffi::OsString>,
     support_args: SupportArgs,
     kills: Vec<Kill>,
     supervision: Supervision,
@@ -161,7 +167,9 @@ impl Supervisor {
             id: j,
             ..self.support_args.clone()
         };
-        let child = spawn(&self.support_bin, &args.to_args(), &format!("support {j}"))?;
+        let mut all = self.support_prefix.clone();
+        all.extend(args.to_args());
+        let child = spawn(&self.support_bin, &all, &format!("support {j}"))?;
         self.record.processes_started += 1;
         Ok(child)
     }

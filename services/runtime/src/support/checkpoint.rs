@@ -41,6 +41,32 @@ pub(super) fn load(path: &Path, owner: Owner, id: usize) -> Option<Checkpoint> {
     }
 }
 
+/// A custom controller decoded from a checkpoint is only its saved bytes: rebuilt here from the
+/// registry and given them back. A checkpoint of another controller, or one that does not
+/// restore, is refused with a warning (the support starts fresh), as a foreign one is.
+pub(super) fn attach(
+    mut c: Checkpoint,
+    config: &scenario::ValidConfig,
+    id: usize,
+    realtime: bool,
+    registry: &control::Registry,
+) -> Option<Checkpoint> {
+    let control::AnyController::Custom(custom) = &mut c.controller else {
+        return Some(c);
+    };
+    let attached = engine::custom_setup(config, id, realtime, |name, setup| {
+        custom.check_name(name)?;
+        custom.attach(registry, setup)
+    });
+    match attached {
+        Ok(()) => Some(c),
+        Err(e) => {
+            tracing::warn!(support = id, "checkpoint refused: {e}; starting fresh");
+            None
+        }
+    }
+}
+
 /// Write a checkpoint atomically: to a temporary file, then renamed over the old one, so a
 /// restarted support reads the old checkpoint or the new one, never half of one.
 ///
@@ -126,7 +152,9 @@ mod tests {
         std::fs::create_dir_all(&dir).expect("dir");
         let path = dir.join("support-1.ckpt");
         let config = scenario::presets::paper_rig().validate().expect("valid");
-        let controller = engine::build_controller(&config, 1).expect("controller");
+        let controller = engine::build_controller(&config, 1, &control::Registry::new())
+            .expect("built")
+            .expect("controller");
         let owner = Owner {
             fingerprint: config.fingerprint(),
             run: 17,

@@ -15,6 +15,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use clap::Parser;
+use control::Registry;
+use control::watch::Degradation;
 use engine::checkpoint::Owner;
 use engine::support::{Joining, SupportLogic};
 use scenario::ValidConfig;
@@ -154,7 +156,7 @@ pub struct Support {
 
 impl Support {
     /// Load the config, wait for the plant, open the ports, join, restore a checkpoint.
-    pub fn start(args: &SupportArgs) -> Result<Option<Self>> {
+    pub fn start(args: &SupportArgs, registry: &Registry) -> Result<Option<Self>> {
         let process_started = Instant::now();
         let stop = stop_flag();
         let config = crate::config::load(&args.process.config)?;
@@ -213,11 +215,14 @@ impl Support {
             fingerprint: expect.fingerprint,
             run: expect.run,
         };
-        let restored = path.as_deref().and_then(|p| checkpoint::load(p, owner, id));
+        let restored = path
+            .as_deref()
+            .and_then(|p| checkpoint::load(p, owner, id))
+            .and_then(|c| checkpoint::attach(c, &config, id, realtime, registry));
         let shears = restored.as_ref().and_then(|c| c.shears);
         let controller = match restored {
             Some(c) => c.controller,
-            None => engine::build_controller(&config, id)
+            None => engine::build_controller_on(&config, id, registry, realtime)?
                 .context("open-loop runs have no support controllers")?,
         };
         let mut logic = SupportLogic::new(&config, id, controller);
@@ -330,13 +335,19 @@ impl Support {
             _ => false,
         };
         stamps.mark(2);
-        if let Some(d) = report.newly_degraded {
-            tracing::warn!(
+        match (report.newly_degraded, self.logic.controller().failure()) {
+            (Some(Degradation::ControllerFailed), Some(why)) => tracing::error!(
+                support = id,
+                tick = k,
+                "its controller failed ({why}): safe state (valve centred) for the rest of the run"
+            ),
+            (Some(d), _) => tracing::warn!(
                 support = id,
                 tick = k,
                 reason = d.as_str(),
                 "sensor fault: safe state (valve centred), degraded"
-            );
+            ),
+            (None, _) => {}
         }
         let header = Header::new(id, self.expect.fingerprint, self.expect.run, k, t);
         let planning = Planning {
@@ -414,7 +425,13 @@ impl Support {
 
 /// The support process from start to end.
 pub fn main(args: &SupportArgs) -> Result<ExitCode> {
-    let Some(mut support) = Support::start(args)? else {
+    main_with(args, &Registry::new())
+}
+
+/// As [`main`], with the custom controllers of the binary that runs it (`longwall::main_with`).
+pub fn main_with(args: &SupportArgs, registry: &Registry) -> Result<ExitCode> {
+    let registry = crate::external::register(registry.clone());
+    let Some(mut support) = Support::start(args, &registry)? else {
         return Ok(ExitCode::SUCCESS);
     };
     let result = support.run();

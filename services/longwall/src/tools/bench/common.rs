@@ -99,6 +99,7 @@ pub fn run_face(
         command: std::env::args().collect::<Vec<_>>().join(" "),
         host: None,
         link_delay_us: 0,
+        support_command: None,
     };
     Ok(runtime::supervisor::run(config, options, &mut runtime::progress::Silent)?.summary)
 }

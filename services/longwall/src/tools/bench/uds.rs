@@ -45,8 +45,8 @@ fn u64_at(b: &[u8], at: usize) -> u64 {
 /// The support side: one controller behind a socket.
 pub fn peer(args: &UdsPeerArgs) -> Result<ExitCode> {
     let config = runtime::config::load(&args.config)?;
-    let controller =
-        engine::build_controller(&config, args.id).context("open-loop has no controllers")?;
+    let controller = engine::build_controller(&config, args.id, &control::Registry::new())?
+        .context("open-loop has no controllers")?;
     let mut logic = engine::support::SupportLogic::new(&config, args.id, controller);
     let mut stream = UnixStream::connect(&args.socket)
         .with_context(|| format!("cannot connect to {}", args.socket.display()))?;

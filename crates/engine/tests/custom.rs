@@ -1,0 +1,119 @@
+//! A custom controller on the engine: built from its table through a registry, stepped like a
+//! built-in one, and taken out of service (safe state, counted) when it panics or commands a
+//! non-finite voltage, while the rest of the face finishes its pushes.
+
+use control::controller::{ControlInput, ControlOutput, Controller, Estimate, Takeover};
+use control::{Registry, Setup, SupportController};
+use engine::Engine;
+use scenario::config::{ControllerKind, CooperationMode};
+use scenario::presets;
+
+/// Proportional on the reference with its feed-forward; misbehaves from `fail_at_s` on support
+/// `fail_support`, by panicking or by commanding NaN.
+#[derive(Debug, Clone)]
+struct Drill {
+    gain: f64,
+    fail: Option<(f64, bool)>,
+}
+
+impl Controller for Drill {
+    fn step(&mut self, input: &ControlInput) -> ControlOutput {
+        let mut out = ControlOutput {
+            estimate: Estimate {
+                z: [input.measured_position_m, 0.0, 0.0, 0.0],
+                phi_hat: 0.0,
+            },
+            active: input.active,
+            reference_m: Some(input.reference.position_m),
+            ..ControlOutput::default()
+        };
+        if let Some((at, panics)) = self.fail
+            && input.t_s >= at
+        {
+            assert!(!panics, "drill: a controller that panics at {at} s");
+            out.command_v = f64::NAN;
+            return out;
+        }
+        if input.active {
+            let e = input.reference.position_m - input.measured_position_m;
+            out.command_v = (self.gain * e).clamp(-10.0, 10.0);
+        }
+        out
+    }
+
+    fn resume(&mut self, _: &Takeover) {}
+
+    fn nominal_input_gain(&self) -> Option<f64> {
+        None
+    }
+}
+
+impl SupportController for Drill {
+    fn save(&self) -> Vec<u8> {
+        Vec::new()
+    }
+
+    fn restore(&mut self, _: &[u8]) -> Result<(), String> {
+        Ok(())
+    }
+}
+
+fn build(setup: &Setup<'_>) -> Result<Box<dyn SupportController>, String> {
+    let num = |k: &str| setup.table.get(k).and_then(toml::Value::as_float);
+    let gain = num("gain_v_per_m").ok_or("gain_v_per_m: missing")?;
+    let fails = setup
+        .table
+        .get("fail_support")
+        .and_then(toml::Value::as_integer);
+    let fail = (fails == Some(setup.support as i64)).then(|| {
+        let panics = setup.table.get("panic").and_then(toml::Value::as_bool) == Some(true);
+        (num("fail_at_s").unwrap_or(0.0), panics)
+    });
+    Ok(Box::new(Drill { gain, fail }))
+}
+
+fn rig(table: &str) -> scenario::ValidConfig {
+    let mut c = presets::paper_rig();
+    c.controller.kind = ControllerKind::Custom;
+    c.cooperation.mode = CooperationMode::None;
+    c.controller.custom = Some(table.parse().expect("table"));
+    c.validate().expect("valid")
+}
+
+fn run(config: scenario::ValidConfig) -> Engine {
+    let registry = Registry::new().with("drill", build);
+    let mut engine = Engine::with_registry(config, None, &registry).expect("engine");
+    while !engine.is_done() {
+        engine.step().expect("step");
+    }
+    engine
+}
+
+#[test]
+fn a_custom_controller_tracks_like_any_other() {
+    let engine = run(rig("name = \"drill\"\ngain_v_per_m = 800.0"));
+    assert!(engine.faults().degraded.is_empty());
+    for t in engine.metrics().tracking() {
+        assert!(t.ae_mm < 2.0, "support {}: Ae {} mm", t.support, t.ae_mm);
+    }
+}
+
+#[test]
+fn a_panic_or_a_nan_takes_one_support_out_and_the_rest_finish() {
+    for panics in [true, false] {
+        let engine = run(rig(&format!(
+            "name = \"drill\"\ngain_v_per_m = 800.0\nfail_support = 1\nfail_at_s = 3.0\npanic = {panics}"
+        )));
+        let f = engine.faults();
+        assert_eq!(f.degraded.len(), 1, "{:?}", f.degraded);
+        let d = &f.degraded[0];
+        assert_eq!((d.support, d.reason.as_str()), (1, "controller-failed"));
+        assert_eq!(d.tick, 3000, "failed on the tick it misbehaved");
+        // Counted: every tick from then on is a safe-state tick.
+        assert_eq!(f.safe_ticks, engine.tick() - 3000);
+        let tracking = engine.metrics().tracking();
+        for t in tracking.iter().filter(|t| t.support != 1) {
+            assert!(t.ae_mm < 2.0, "support {}: Ae {} mm", t.support, t.ae_mm);
+        }
+    }
+}

@@ -1,0 +1,268 @@
+//! A controller in another process and language (`controller.kind = "external"`): the paper's
+//! PI in Python (examples/python/controller.py) reproduces `--controller pi`'s trace bit for bit
+//! in `sim` and in `run`; a Python process killed mid-run leaves its supports in their safe
+//! state, named and counted, and the face finishes; a face whose controller process does not
+//! answer is refused before it starts. Each test has a channel and a face of its own, and
+//! removes the channel's files when it ends, also when it fails.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+
+use common::*;
+
+fn repo(path: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(path)
+}
+
+/// The Python controller on one channel, killed (and its channel's files removed) on drop.
+struct Controller {
+    child: Option<Child>,
+    channel: String,
+}
+
+impl Controller {
+    fn start(channel: &str, extra: &[&str]) -> Self {
+        let script = repo("examples/python/controller.py");
+        let mut args = vec![
+            script.to_str().expect("utf8").to_owned(),
+            "--channel".to_owned(),
+            channel.to_owned(),
+            "--supports".to_owned(),
+            "3".to_owned(),
+        ];
+        args.extend(extra.iter().map(|s| (*s).to_owned()));
+        let child = Command::new(python_with_iceoryx2())
+            .args(&args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("spawn the Python controller");
+        Self {
+            child: Some(child),
+            channel: channel.to_owned(),
+        }
+    }
+
+    /// Wait until the process has gone (it kills itself in the drill).
+    fn wait_gone(&mut self) -> bool {
+        self.child
+            .as_mut()
+            .is_some_and(|c| c.try_wait().ok().flatten().is_some())
+    }
+}
+
+impl Drop for Controller {
+    fn drop(&mut self) {
+        if let Some(mut c) = self.child.take() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+        remove_channel_files(&self.channel);
+    }
+}
+
+/// Every iceoryx2 file of a channel (prefix `iox2_lw_ext-<channel>_`).
+fn channel_files(channel: &str) -> Vec<PathBuf> {
+    let prefix = format!("iox2_lw_ext-{channel}_");
+    let mut found = Vec::new();
+    let mut dirs = vec![PathBuf::from("/dev/shm"), PathBuf::from("/tmp/iceoryx2")];
+    while let Some(dir) = dirs.pop() {
+        for entry in std::fs::read_dir(&dir).into_iter().flatten().flatten() {
+            if entry.file_type().is_ok_and(|t| t.is_dir()) {
+                dirs.push(entry.path());
+            } else if entry.file_name().to_string_lossy().starts_with(&prefix) {
+                found.push(entry.path());
+            }
+        }
+    }
+    found
+}
+
+fn remove_channel_files(channel: &str) {
+    for f in channel_files(channel) {
+        let _ = std::fs::remove_file(f);
+    }
+}
+
+/// deploy/external-pi.toml on `channel`, with `answer_timeout_ms` and `startup_timeout_s`.
+fn config(dir: &Path, channel: &str, answer_ms: f64, startup_s: f64) -> PathBuf {
+    let text = std::fs::read_to_string(repo("deploy/external-pi.toml"))
+        .expect("deploy/external-pi.toml")
+        .replace("channel = \"pi\"", &format!("channel = \"{channel}\""))
+        .replace(
+            "answer_timeout_ms = 1000.0",
+            &format!("answer_timeout_ms = {answer_ms:?}"),
+        )
+        .replace(
+            "startup_timeout_s = 10.0",
+            &format!("startup_timeout_s = {startup_s:?}"),
+        );
+    assert!(text.contains(&format!("channel = \"{channel}\"")));
+    let path = dir.join("external.toml");
+    std::fs::write(&path, text).expect("write config");
+    path
+}
+
+fn hash(dir: &Path) -> serde_json::Value {
+    summary(dir)["trace_sha256"].clone()
+}
+
+#[test]
+fn the_python_pi_reproduces_the_built_in_pi_in_sim_and_in_run() {
+    let face = face_name("extpi");
+    let channel = face.clone();
+    let dir = scratch(&face);
+    let _controller = Controller::start(&channel, &[]);
+    let cfg = config(&dir, &channel, 1000.0, 20.0);
+    let cfg = cfg.to_str().expect("utf8");
+    let (pi, sim, run) = (dir.join("pi"), dir.join("sim"), dir.join("run"));
+    let limit = Duration::from_secs(120);
+    let pi_args = [
+        "sim",
+        "--quiet",
+        "--preset",
+        "paper-rig",
+        "--controller",
+        "pi",
+        "--out",
+    ];
+    let (status, err) = run_to_end(
+        &[&pi_args[..], &[pi.to_str().expect("utf8")]].concat(),
+        limit,
+    );
+    assert!(status.success(), "{err}");
+    let (status, err) = run_to_end(
+        &["sim", cfg, "--quiet", "--out", sim.to_str().expect("utf8")],
+        limit,
+    );
+    assert!(status.success(), "sim with the Python PI: {err}");
+    let (status, err) = run_to_end(
+        &[
+            "run",
+            cfg,
+            "--quiet",
+            "--face",
+            &face,
+            "--out",
+            run.to_str().expect("utf8"),
+        ],
+        limit,
+    );
+    assert!(status.success(), "run with the Python PI: {err}");
+    assert_eq!(summary(&sim)["controller"], "external");
+    assert_eq!(
+        hash(&sim),
+        hash(&pi),
+        "sim with the Python PI differs from --controller pi"
+    );
+    assert_eq!(
+        hash(&run),
+        hash(&pi),
+        "run with the Python PI differs from --controller pi"
+    );
+    let r = summary(&run);
+    assert_eq!(
+        (
+            r["complete"].clone(),
+            r["faults"]["missed_commands"].clone()
+        ),
+        (true.into(), 0.into())
+    );
+    assert_clean(&face);
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn a_python_controller_killed_mid_run_leaves_its_supports_safe_and_the_face_finishes() {
+    let face = face_name("extkill");
+    let channel = face.clone();
+    let dir = scratch(&face);
+    // It SIGKILLs itself when the request of tick 4000 (4 s, mid-push) arrives.
+    let mut controller = Controller::start(&channel, &["--die-at-tick", "4000"]);
+    let cfg = config(&dir, &channel, 200.0, 20.0);
+    let run = dir.join("run");
+    let (status, err) = run_to_end(
+        &[
+            "run",
+            cfg.to_str().expect("utf8"),
+            "--quiet",
+            "--face",
+            &face,
+            "--out",
+            run.to_str().expect("utf8"),
+        ],
+        Duration::from_secs(120),
+    );
+    assert!(status.success(), "the face did not finish: {err}");
+    assert!(
+        controller.wait_gone(),
+        "the drill did not kill the Python controller"
+    );
+    let s = summary(&run);
+    assert_eq!(s["complete"], true);
+    let degraded = s["faults"]["degraded"].as_array().expect("degraded");
+    let mut failed: Vec<u64> = degraded
+        .iter()
+        .filter(|d| d["reason"] == "controller-failed")
+        .map(|d| {
+            assert_eq!(d["tick"], 4000, "{d}");
+            d["support"].as_u64().expect("support")
+        })
+        .collect();
+    failed.sort_unstable();
+    assert_eq!(failed, [0, 1, 2], "{degraded:?}");
+    // Counted: from tick 4000 to the end of the 9 s run, every support in its safe state.
+    assert_eq!(s["faults"]["safe_ticks"], 3 * (9000 - 4000));
+    for j in 0..3 {
+        assert!(
+            err.contains(&format!("support {j}: its controller failed")),
+            "support {j} not named:\n{err}"
+        );
+    }
+    assert!(
+        err.contains("no answer on `longwall-ext/"),
+        "the reason is not given:\n{err}"
+    );
+    assert_clean(&face);
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn a_face_whose_controller_process_does_not_answer_is_refused_before_it_starts() {
+    let face = face_name("extnone");
+    let channel = face.clone();
+    let dir = scratch(&face);
+    let cfg = config(&dir, &channel, 1000.0, 0.3);
+    let cfg = cfg.to_str().expect("utf8");
+    for command in ["sim", "run", "check"] {
+        let out = dir.join(command);
+        let mut args = vec![command, cfg];
+        if command != "check" {
+            args.extend_from_slice(&["--quiet", "--out", out.to_str().expect("utf8")]);
+        }
+        if command == "run" {
+            args.extend_from_slice(&["--face", &face]);
+        }
+        let (status, err) = run_to_end(&args, Duration::from_secs(60));
+        assert!(
+            !status.success(),
+            "{command} started without its controller"
+        );
+        assert!(
+            err.contains(
+                "controller.external.startup_timeout_s: no process answered on `longwall-ext/"
+            ) && err.contains("within 0.3 s"),
+            "{command}: {err}"
+        );
+        assert!(!out.exists(), "{command} made a run directory");
+    }
+    remove_channel_files(&channel);
+    assert_clean(&face);
+    let _ = std::fs::remove_dir_all(dir);
+}
