@@ -83,14 +83,25 @@ pub enum CustomError {
         "controller.custom.name: no controller `{name}` is registered in this binary (it knows: {known})"
     )]
     Unknown { name: String, known: String },
-    #[error("controller.custom (`{name}`, support {support}): {reason}")]
+    #[error("{} (support {support}): {reason}", table_of(name))]
     Refused {
         name: String,
         support: usize,
         reason: String,
     },
+    #[error("controller.custom.name: the config names no custom controller")]
+    Unnamed,
     #[error("controller.custom: the checkpoint holds `{found}`, the config names `{expected}`")]
     OtherController { found: String, expected: String },
+}
+
+/// The config table a controller's refusal is about.
+fn table_of(name: &str) -> String {
+    if name == EXTERNAL {
+        "controller.external".to_owned()
+    } else {
+        format!("controller.custom (`{name}`)")
+    }
 }
 
 impl Registry {

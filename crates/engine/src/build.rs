@@ -60,12 +60,9 @@ pub fn custom_setup<T>(
             .map(|table| (control::custom::EXTERNAL, table)),
         None => config.controller.custom_controller(),
     };
+    // Validation refuses a custom kind without a named table.
     let Some((name, table)) = named else {
-        // Validation refuses a custom kind without a named table.
-        return Err(CustomError::Unknown {
-            name: String::new(),
-            known: "(the config names none)".to_owned(),
-        });
+        return Err(CustomError::Unnamed);
     };
     with(
         name,
