@@ -49,8 +49,8 @@ impl Controller {
         }
     }
 
-    /// Wait until the process has gone (it kills itself in the drill).
-    fn wait_gone(&mut self) -> bool {
+    /// Whether the process has gone by now (it kills itself in the drill).
+    fn is_gone(&mut self) -> bool {
         self.child
             .as_mut()
             .is_some_and(|c| c.try_wait().ok().flatten().is_some())
@@ -96,7 +96,7 @@ fn config(dir: &Path, channel: &str, answer_ms: f64, startup_s: f64) -> PathBuf 
         .expect("deploy/external-pi.toml")
         .replace("channel = \"pi\"", &format!("channel = \"{channel}\""))
         .replace(
-            "answer_timeout_ms = 1000.0",
+            "answer_timeout_ms = 500.0",
             &format!("answer_timeout_ms = {answer_ms:?}"),
         )
         .replace(
@@ -119,7 +119,7 @@ fn the_python_pi_reproduces_the_built_in_pi_in_sim_and_in_run() {
     let channel = face.clone();
     let dir = scratch(&face);
     let _controller = Controller::start(&channel, &[]);
-    let cfg = config(&dir, &channel, 1000.0, 20.0);
+    let cfg = config(&dir, &channel, 500.0, 20.0);
     let cfg = cfg.to_str().expect("utf8");
     let (pi, sim, run) = (dir.join("pi"), dir.join("sim"), dir.join("run"));
     let limit = Duration::from_secs(120);
@@ -201,7 +201,7 @@ fn a_python_controller_killed_mid_run_leaves_its_supports_safe_and_the_face_fini
     );
     assert!(status.success(), "the face did not finish: {err}");
     assert!(
-        controller.wait_gone(),
+        controller.is_gone(),
         "the drill did not kill the Python controller"
     );
     let s = summary(&run);
@@ -238,7 +238,7 @@ fn a_face_whose_controller_process_does_not_answer_is_refused_before_it_starts()
     let face = face_name("extnone");
     let channel = face.clone();
     let dir = scratch(&face);
-    let cfg = config(&dir, &channel, 1000.0, 0.3);
+    let cfg = config(&dir, &channel, 500.0, 0.3);
     let cfg = cfg.to_str().expect("utf8");
     for command in ["sim", "run", "check"] {
         let out = dir.join(command);

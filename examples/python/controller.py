@@ -22,8 +22,8 @@ with a config that says
     [controller.external]
     channel = "NAME"
 
-Start it before the face (one process serves run after run: a request of tick 0 starts that
-support's law afresh): every support probes it at start and refuses to start without an
+Start it before the face (one process serves run after run: a request of tick 0, or of a tick
+before the last one, starts that support's law afresh): every support probes it at start and refuses to start without an
 answer within `controller.external.startup_timeout_s`. It serves until it is stopped (Ctrl-C,
 SIGTERM), or with `--idle-exit S` until no request came for S seconds after the first one.
 docs/custom.md ("A controller in another process") gives the layouts and who opens what.
@@ -162,6 +162,7 @@ def main() -> int:
         )
         servers.append(service.server_builder().create())
     laws = [Pi(args.kp, args.ki) for _ in range(args.supports)]
+    last_tick = [0] * args.supports
     print(f"serving {args.supports} supports on channel {args.channel}", file=sys.stderr, flush=True)
 
     last_request = None
@@ -185,10 +186,12 @@ def main() -> int:
             if request.probe:
                 answer = ExternalAnswer(support=request.support, tick=request.tick)
             else:
-                if request.tick == 0:
-                    # A new run: its first tick starts the law afresh. (A restarted support
-                    # takes over mid-run and keeps what the law holds.)
+                if request.tick == 0 or request.tick < last_tick[j]:
+                    # A new run (its first tick, or a tick before the last one seen: in real
+                    # time tick 0 may have been skipped) starts the law afresh. A restarted
+                    # support takes over mid-run and keeps what the law holds.
                     laws[j] = Pi(args.kp, args.ki)
+                last_tick[j] = request.tick
                 answer = laws[j].step(request)
             active.loan_uninit().write_payload(answer).send()
             active.delete()

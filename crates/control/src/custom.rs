@@ -128,43 +128,66 @@ impl Registry {
             .get(name)
             .ok_or_else(|| CustomError::Unknown {
                 name: name.to_owned(),
-                known: if self.builders.is_empty() {
-                    "none".to_owned()
-                } else {
-                    self.names().collect::<Vec<_>>().join(", ")
+                known: {
+                    // The runtime's own link is not a name a config gives.
+                    let names: Vec<_> = self.names().filter(|n| *n != EXTERNAL).collect();
+                    if names.is_empty() {
+                        "none".to_owned()
+                    } else {
+                        names.join(", ")
+                    }
                 },
             })?;
-        let controller = build(setup).map_err(|reason| CustomError::Refused {
-            name: name.to_owned(),
-            support: setup.support,
-            reason,
-        })?;
+        let controller = guarded(|| build(setup))
+            .map_err(|p| format!("its build panicked: {p}"))
+            .and_then(|r| r)
+            .map_err(|reason| CustomError::Refused {
+                name: name.to_owned(),
+                support: setup.support,
+                reason,
+            })?;
         Ok(Custom {
             name: name.to_owned(),
             command_limit_v: setup.command_limit_v,
+            last_estimate: Estimate::default(),
             state: State::Live(controller),
         })
     }
 }
 
 /// A custom controller as the engine holds it: live, or as a checkpoint saved it until
-/// [`Custom::attach`] rebuilds it.
+/// [`Custom::attach`] rebuilds it, or out of service.
 pub struct Custom {
     name: String,
     /// The valve's limit its commands are clamped to, V.
     command_limit_v: f64,
+    /// What it published last (kept in its safe state, as a support with a failed sensor keeps
+    /// its last estimate).
+    last_estimate: Estimate,
     state: State,
 }
 
 enum State {
     Live(Box<dyn SupportController>),
-    /// Decoded from a checkpoint, not yet rebuilt (None: it had failed, and starts afresh).
-    Saved(Option<Vec<u8>>),
-    /// It panicked or commanded a non-finite voltage: the support stays in its safe state.
-    Failed {
-        reason: String,
-        estimate: Estimate,
-    },
+    /// Decoded from a checkpoint, not yet rebuilt.
+    Saved(Vec<u8>),
+    /// It panicked, commanded or published a non-finite number, or reported a fault: the
+    /// support stays in its safe state for the rest of the run, across restarts too.
+    Failed(String),
+}
+
+/// What a panic carried, as text.
+fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| (*s).to_owned())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "a panic".to_owned())
+}
+
+/// Run `f`, a panic in it as its text.
+fn guarded<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+    catch_unwind(AssertUnwindSafe(f)).map_err(|p| panic_text(&*p))
 }
 
 impl Custom {
@@ -173,32 +196,34 @@ impl Custom {
         &self.name
     }
 
-    /// Why it was taken out of service (a panic, a non-finite command), if it was.
+    /// Why it was taken out of service, if it was.
     pub fn failure(&self) -> Option<&str> {
         match &self.state {
-            State::Failed { reason, .. } => Some(reason),
+            State::Failed(reason) => Some(reason),
             _ => None,
         }
     }
 
     /// A controller decoded from a checkpoint, rebuilt from the registry and given its saved
-    /// state back; a live one is left as it is.
+    /// state back; a live or failed one is left as it is.
     pub fn attach(&mut self, registry: &Registry, setup: &Setup<'_>) -> Result<(), CustomError> {
         let State::Saved(bytes) = &self.state else {
             return Ok(());
         };
         let bytes = bytes.clone();
         let mut fresh = registry.build(&self.name, setup)?;
-        self.command_limit_v = fresh.command_limit_v;
-        if let (State::Live(controller), Some(bytes)) = (&mut fresh.state, &bytes) {
-            controller
-                .restore(bytes)
-                .map_err(|reason| CustomError::Refused {
-                    name: self.name.clone(),
-                    support: setup.support,
-                    reason: format!("its checkpoint does not restore: {reason}"),
-                })?;
+        let refused = |reason: String| CustomError::Refused {
+            name: self.name.clone(),
+            support: setup.support,
+            reason: format!("its checkpoint does not restore: {reason}"),
+        };
+        if let State::Live(controller) = &mut fresh.state {
+            guarded(|| controller.restore(&bytes))
+                .map_err(|p| format!("restore panicked: {p}"))
+                .and_then(|r| r)
+                .map_err(refused)?;
         }
+        self.command_limit_v = fresh.command_limit_v;
         self.state = fresh.state;
         Ok(())
     }
@@ -215,85 +240,89 @@ impl Custom {
         }
     }
 
-    fn fail(&mut self, reason: String, estimate: Estimate) {
-        self.state = State::Failed { reason, estimate };
+    fn fail(&mut self, reason: String) -> ControlOutput {
+        self.state = State::Failed(reason);
+        ControlOutput::degraded(self.last_estimate)
     }
-}
 
-/// What a panic carried, as text.
-fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
-    payload
-        .downcast_ref::<&str>()
-        .map(|s| (*s).to_owned())
-        .or_else(|| payload.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "a panic".to_owned())
+    /// Why `out` cannot be applied, if it cannot.
+    fn unusable(out: &ControlOutput) -> Option<String> {
+        let e = &out.estimate;
+        if !out.command_v.is_finite() {
+            Some(format!("commanded {} V", out.command_v))
+        } else if !(e.z.iter().all(|z| z.is_finite()) && e.phi_hat.is_finite()) {
+            Some(format!(
+                "published a non-finite estimate {:?}, {}",
+                e.z, e.phi_hat
+            ))
+        } else {
+            None
+        }
+    }
+
+    /// What a checkpoint holds of it: its state, or why it failed.
+    fn saved(&self) -> SavedCustom {
+        let state = match &self.state {
+            State::Live(c) => guarded(|| c.save()).map_err(|p| format!("save panicked: {p}")),
+            State::Saved(b) => Ok(b.clone()),
+            State::Failed(reason) => Err(reason.clone()),
+        };
+        let (state, failed) = match state {
+            Ok(bytes) => (Some(bytes), None),
+            Err(reason) => (None, Some(reason)),
+        };
+        SavedCustom {
+            name: self.name.clone(),
+            state,
+            failed,
+            last_estimate: self.last_estimate,
+        }
+    }
 }
 
 impl Controller for Custom {
     fn step(&mut self, input: &ControlInput) -> ControlOutput {
         let outcome = match &mut self.state {
-            State::Live(c) => catch_unwind(AssertUnwindSafe(|| {
+            State::Live(c) => guarded(|| {
                 let out = c.step(input);
                 (out, c.fault())
-            })),
+            }),
+            // Never attached: a support process attaches before its first step; stepping it
+            // anyway gets the safe state, not a guess.
             State::Saved(_) => {
-                // Never attached: a support process attaches before its first step; stepping
-                // it anyway gets the safe state, not a guess.
-                self.fail(
-                    "stepped before its checkpoint was restored".to_owned(),
-                    Estimate::default(),
-                );
-                return ControlOutput::degraded(Estimate::default());
+                return self.fail("stepped before its checkpoint was restored".to_owned());
             }
-            State::Failed { estimate, .. } => return ControlOutput::degraded(*estimate),
+            State::Failed(_) => return ControlOutput::degraded(self.last_estimate),
         };
-        let last = Estimate {
-            z: [input.measured_position_m, 0.0, 0.0, 0.0],
-            phi_hat: 0.0,
-        };
+        let at = input.t_s;
         match outcome {
-            Ok((_, Some(reason))) => {
-                self.fail(format!("{reason} (t = {:.3} s)", input.t_s), last);
-                ControlOutput::degraded(last)
-            }
-            Ok((mut out, None)) if out.command_v.is_finite() => {
-                let (limited, clamped) = limit_command(out.command_v, self.command_limit_v);
-                out.command_v = limited;
-                out.saturated |= clamped;
-                out
-            }
-            Ok((out, None)) => {
-                let reason = format!("commanded {} V at t = {:.3} s", out.command_v, input.t_s);
-                self.fail(reason, last);
-                ControlOutput::degraded(last)
-            }
-            Err(payload) => {
-                let reason = format!(
-                    "panicked at t = {:.3} s: {}",
-                    input.t_s,
-                    panic_text(&*payload)
-                );
-                self.fail(reason, last);
-                ControlOutput::degraded(last)
-            }
+            Err(panic) => self.fail(format!("panicked at t = {at:.3} s: {panic}")),
+            Ok((_, Some(fault))) => self.fail(format!("{fault} (t = {at:.3} s)")),
+            Ok((out, None)) => match Self::unusable(&out) {
+                Some(why) => self.fail(format!("{why} at t = {at:.3} s")),
+                None => {
+                    let mut out = out;
+                    let (limited, clamped) = limit_command(out.command_v, self.command_limit_v);
+                    out.command_v = limited;
+                    out.saturated |= clamped;
+                    self.last_estimate = out.estimate;
+                    out
+                }
+            },
         }
     }
 
     fn resume(&mut self, takeover: &Takeover) {
         if let State::Live(c) = &mut self.state
-            && catch_unwind(AssertUnwindSafe(|| c.resume(takeover))).is_err()
+            && let Err(panic) = guarded(|| c.resume(takeover))
         {
-            let last = Estimate {
-                z: [takeover.measured_position_m, 0.0, 0.0, 0.0],
-                phi_hat: 0.0,
-            };
-            self.fail("panicked taking over".to_owned(), last);
+            self.fail(format!("panicked taking over: {panic}"));
         }
     }
 
     fn nominal_input_gain(&self) -> Option<f64> {
         match &self.state {
-            State::Live(c) => c.nominal_input_gain(),
+            State::Live(c) => guarded(|| c.nominal_input_gain()).ok().flatten(),
             _ => None,
         }
     }
@@ -303,19 +332,7 @@ impl Controller for Custom {
 /// what cannot be copied, a link to another process), which steps only once attached.
 impl Clone for Custom {
     fn clone(&self) -> Self {
-        let state = match &self.state {
-            State::Live(c) => State::Saved(Some(c.save())),
-            State::Saved(b) => State::Saved(b.clone()),
-            State::Failed { reason, estimate } => State::Failed {
-                reason: reason.clone(),
-                estimate: *estimate,
-            },
-        };
-        Self {
-            name: self.name.clone(),
-            command_limit_v: self.command_limit_v,
-            state,
-        }
+        Self::from(self.saved())
     }
 }
 
@@ -325,58 +342,53 @@ impl fmt::Debug for Custom {
         d.field("name", &self.name);
         match &self.state {
             State::Live(c) => d.field("live", c),
-            State::Saved(b) => d.field("saved_bytes", &b.as_ref().map(Vec::len)),
-            State::Failed { reason, .. } => d.field("failed", reason),
+            State::Saved(b) => d.field("saved_bytes", &b.len()),
+            State::Failed(reason) => d.field("failed", reason),
         };
         d.finish()
     }
 }
 
-/// Two custom controllers are equal when they would save the same bytes.
+/// Two custom controllers are equal when a checkpoint would hold the same of them.
 impl PartialEq for Custom {
     fn eq(&self, other: &Self) -> bool {
-        self.name == other.name && self.saved() == other.saved()
+        self.saved() == other.saved()
     }
 }
 
-impl Custom {
-    /// What a checkpoint holds of it: its state, or (failed) nothing, so that a restarted
-    /// support starts it afresh.
-    fn saved(&self) -> Option<Vec<u8>> {
-        match &self.state {
-            State::Live(c) => Some(c.save()),
-            State::Saved(b) => b.clone(),
-            State::Failed { .. } => None,
-        }
-    }
-}
-
-/// On the wire of a checkpoint: its name and its own bytes.
-#[derive(Serialize, Deserialize)]
+/// On the wire of a checkpoint: its name and its own bytes, or why it failed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 struct SavedCustom {
     name: String,
     state: Option<Vec<u8>>,
+    failed: Option<String>,
+    last_estimate: Estimate,
+}
+
+impl From<SavedCustom> for Custom {
+    fn from(saved: SavedCustom) -> Self {
+        Self {
+            name: saved.name,
+            // Set again by `attach`, from the config.
+            command_limit_v: f64::INFINITY,
+            last_estimate: saved.last_estimate,
+            state: match (saved.failed, saved.state) {
+                (Some(reason), _) => State::Failed(reason),
+                (None, bytes) => State::Saved(bytes.unwrap_or_default()),
+            },
+        }
+    }
 }
 
 impl Serialize for Custom {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        SavedCustom {
-            name: self.name.clone(),
-            state: self.saved(),
-        }
-        .serialize(s)
+        self.saved().serialize(s)
     }
 }
 
 impl<'de> Deserialize<'de> for Custom {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let saved = SavedCustom::deserialize(d)?;
-        Ok(Self {
-            name: saved.name,
-            // Set again by `attach`, from the config.
-            command_limit_v: f64::INFINITY,
-            state: State::Saved(saved.state),
-        })
+        SavedCustom::deserialize(d).map(Self::from)
     }
 }
 

@@ -258,10 +258,14 @@ impl SupportLogic {
         let stall = StallEvent::between(self.last_output.stalled, out.stalled);
         let left_behind = out.left_behind && !self.last_output.left_behind;
         self.last_output = out;
-        let newly_degraded = if before.is_none() { now } else { None }.or_else(|| {
-            (!controller_failed && self.controller.failure().is_some())
-                .then_some(Degradation::ControllerFailed)
-        });
+        let controller_fails = !controller_failed && self.controller.failure().is_some();
+        if controller_fails {
+            // Out of service as a support without its sensor is: its plan waits where its ram
+            // stands, and its neighbours see it degraded.
+            self.governor.stop(t_s, measured_position_m);
+        }
+        let newly_degraded = if before.is_none() { now } else { None }
+            .or_else(|| controller_fails.then_some(Degradation::ControllerFailed));
         (
             out,
             StepReport {
@@ -385,7 +389,7 @@ impl SupportLogic {
         let plan = self.governor.plan();
         let quiet = measured_m.is_finite()
             && SleepRule::idle(&self.last_output)
-            && self.watch.degraded().is_none()
+            && self.degraded().is_none()
             && !self.stall.is_stalled()
             && !plan.is_active(t_s)
             && !plan.is_active(t_s + rule.dt_s)

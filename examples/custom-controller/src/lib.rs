@@ -67,6 +67,12 @@ fn build(setup: &Setup<'_>) -> Result<Box<dyn SupportController>, String> {
         .try_into()
         .map_err(|e: toml::de::Error| e.message().to_owned())?;
     params.check()?;
+    // The wrapper clamps every command to the valve's limit: the law must know the smaller of
+    // the two, or its integral winds up behind a clamp it does not see.
+    let params = PidFfParams {
+        command_limit_v: params.command_limit_v.min(setup.command_limit_v),
+        ..params
+    };
     Ok(Box::new(PidFf::new(params, setup.dt_s)))
 }
 

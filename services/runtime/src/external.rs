@@ -8,7 +8,7 @@
 //! `controller.external.answer_timeout_ms`), and the answer is a function of what it asked. No
 //! answer in that time (the process was killed, or hangs) takes the controller out of service
 //! for the rest of the run: the support's safe state, named and counted like a panic. On the
-//! wall clock an answer later than the control period is a miss: that tick gets the safe
+//! wall clock an answer later than 0.8 of the control period is a miss: that tick gets the safe
 //! command, and only misses that last the answer timeout take the controller out. Its state
 //! lives in the other process, so a checkpoint holds nothing of it.
 
@@ -145,10 +145,12 @@ impl Controller for External {
         // than the period is a miss: the safe command for that tick (counted by the plant as a
         // safe tick), the controller kept in service until misses last the answer timeout.
         let wait = if self.realtime {
-            Duration::from_secs_f64(self.dt_s)
+            // Within the tick, with a fifth of it left for the step and the command.
+            Duration::from_secs_f64(0.8 * self.dt_s)
         } else {
             self.answer_timeout
         };
+        let asked = Instant::now();
         match self.client.ask(request, wait) {
             Ok(Some(answer)) => {
                 self.takeover = None;
@@ -157,8 +159,7 @@ impl Controller for External {
             }
             Ok(None)
                 if self.realtime
-                    && self.late_since.get_or_insert_with(Instant::now).elapsed()
-                        < self.answer_timeout =>
+                    && self.late_since.get_or_insert(asked).elapsed() < self.answer_timeout =>
             {
                 let mut safe = ControlOutput::degraded(Estimate {
                     z: [input.measured_position_m, 0.0, 0.0, 0.0],

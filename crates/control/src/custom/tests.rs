@@ -161,6 +161,8 @@ fn a_checkpoint_that_does_not_restore_is_refused_with_the_controller_s_reason() 
     let saved = SavedCustom {
         name: "proportional".to_owned(),
         state: Some(vec![1, 2, 3]),
+        failed: None,
+        last_estimate: Estimate::default(),
     };
     let bytes = bincode::serde::encode_to_vec(&saved, bincode::config::standard()).expect("encode");
     let (mut back, _): (Custom, usize) =
@@ -185,7 +187,15 @@ fn a_panic_or_a_nan_puts_the_support_in_its_safe_state_for_good() {
         );
         let later = c.step(&input(0.003));
         assert!(later.degraded && later.command_v == 0.0);
-        assert_eq!(later.estimate.z[0], 0.1, "the last estimate is kept");
+        // What it published on its last good tick (its second: Φ̂ counts its ticks).
+        assert_eq!(later.estimate.phi_hat, 2.0, "the last estimate is kept");
+        // Failed stays failed through a checkpoint (a restarted support is not put back).
+        let bytes = bincode::serde::encode_to_vec(&c, bincode::config::standard()).expect("encode");
+        let (mut back, _): (Custom, usize) =
+            bincode::serde::decode_from_slice(&bytes, bincode::config::standard()).expect("decode");
+        back.attach(&registry(), &setup(&t)).expect("attach");
+        assert_eq!(back.failure(), Some(reason.as_str()));
+        assert!(back.step(&input(0.004)).degraded);
     }
 }
 
@@ -265,4 +275,58 @@ fn a_fault_the_controller_reports_takes_it_out_of_service() {
     let second = c.step(&input(0.001));
     assert!(second.degraded && second.command_v == 0.0);
     assert_eq!(c.failure(), Some("no answer within 5 ms (t = 0.001 s)"));
+}
+
+#[test]
+fn a_controller_that_publishes_a_non_finite_estimate_is_taken_out() {
+    #[derive(Debug)]
+    struct NanEstimate;
+    impl Controller for NanEstimate {
+        fn step(&mut self, _: &ControlInput) -> ControlOutput {
+            ControlOutput {
+                estimate: Estimate {
+                    z: [f64::NAN, 0.0, 0.0, 0.0],
+                    phi_hat: 0.0,
+                },
+                ..ControlOutput::default()
+            }
+        }
+        fn resume(&mut self, _: &Takeover) {}
+        fn nominal_input_gain(&self) -> Option<f64> {
+            None
+        }
+    }
+    impl SupportController for NanEstimate {
+        fn save(&self) -> Vec<u8> {
+            Vec::new()
+        }
+        fn restore(&mut self, _: &[u8]) -> Result<(), String> {
+            Ok(())
+        }
+    }
+    let t = toml::Table::new();
+    let reg = Registry::new().with("nan", |_| Ok(Box::new(NanEstimate)));
+    let mut c = reg.build("nan", &setup(&t)).expect("built");
+    let out = c.step(&input(0.0));
+    assert!(out.degraded && out.estimate.z[0] == 0.0, "{out:?}");
+    assert!(c.failure().expect("failed").contains("non-finite estimate"));
+}
+
+#[test]
+fn a_build_that_panics_is_a_refusal_not_a_crash() {
+    let t = toml::Table::new();
+    let reg = Registry::new().with("boom", |_| panic!("no such valve"));
+    let e = reg.build("boom", &setup(&t)).expect_err("refused");
+    assert!(
+        e.to_string().contains("its build panicked: no such valve"),
+        "{e}"
+    );
+    let reg = Registry::new().with("proportional", build);
+    let with_link = reg.with(EXTERNAL, build);
+    let e = with_link.build("pid", &setup(&t)).expect_err("unknown");
+    assert!(e.to_string().contains("knows: proportional"), "{e}");
+    assert!(
+        !e.to_string().contains(EXTERNAL),
+        "the runtime's link is not listed: {e}"
+    );
 }

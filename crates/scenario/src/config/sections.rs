@@ -212,7 +212,8 @@ pub struct ExternalController {
     /// How long a support waits at start for the process to answer its probe, s.
     #[serde(default = "default_startup_timeout_s")]
     pub startup_timeout_s: f64,
-    /// How long a support waits for a tick's answer before its controller has failed, ms.
+    /// How long a support waits for a tick's answer before its controller has failed, ms:
+    /// below `runtime.liveness_ms`, the plant's wait for the support.
     #[serde(default = "default_answer_timeout_ms")]
     pub answer_timeout_ms: f64,
 }
@@ -222,7 +223,7 @@ fn default_startup_timeout_s() -> f64 {
 }
 
 fn default_answer_timeout_ms() -> f64 {
-    1000.0
+    500.0
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

@@ -67,6 +67,12 @@ fn check_custom(c: &Config) -> Result<(), ConfigError> {
             "is missing: controller.kind = \"custom\" needs a [controller.custom] table with the registered `name`",
         )),
         (ControllerKind::Custom, Some(table)) => match table.get("name") {
+            Some(toml::Value::String(name)) if name == control::custom::EXTERNAL => Err(invalid(
+                "controller.custom.name",
+                format!(
+                    "`{name}` is longwall's own link to another process: use controller.kind = \"external\""
+                ),
+            )),
             Some(toml::Value::String(name)) if !name.is_empty() => Ok(()),
             Some(_) => Err(invalid(
                 "controller.custom.name",
@@ -101,7 +107,26 @@ fn check_external(c: &Config) -> Result<(), ConfigError> {
                 ));
             }
             positive("controller.external.startup_timeout_s", e.startup_timeout_s)?;
-            positive("controller.external.answer_timeout_ms", e.answer_timeout_ms)
+            positive("controller.external.answer_timeout_ms", e.answer_timeout_ms)?;
+            if e.startup_timeout_s > 3600.0 {
+                return Err(invalid(
+                    "controller.external.startup_timeout_s",
+                    format!("{} s: at most an hour", e.startup_timeout_s),
+                ));
+            }
+            // In lockstep the plant waits `liveness_ms` for a support; the support must give
+            // up on its controller before that, or the plant counts it lost instead.
+            let liveness_ms = c.runtime.liveness_ms as f64;
+            if e.answer_timeout_ms >= liveness_ms {
+                return Err(invalid(
+                    "controller.external.answer_timeout_ms",
+                    format!(
+                        "{} ms: must be below runtime.liveness_ms ({liveness_ms} ms), the plant's wait for a support (half of it leaves room)",
+                        e.answer_timeout_ms
+                    ),
+                ));
+            }
+            Ok(())
         }
         (_, Some(_)) => Err(invalid(
             "controller.external",
@@ -398,13 +423,13 @@ mod custom_and_external {
 
     #[test]
     fn an_external_controller_needs_a_channel_that_can_name_files_and_positive_timeouts() {
-        external("pi", 1000.0).validate().expect("valid");
-        let mut none = external("pi", 1000.0);
+        external("pi", 500.0).validate().expect("valid");
+        let mut none = external("pi", 500.0);
         none.controller.external = None;
         assert_eq!(refused(none).0, "controller.external");
         for bad in ["", "a/b", "über", &"x".repeat(45)] {
             assert_eq!(
-                refused(external(bad, 1000.0)).0,
+                refused(external(bad, 500.0)).0,
                 "controller.external.channel",
                 "{bad}"
             );
@@ -413,7 +438,15 @@ mod custom_and_external {
             refused(external("pi", 0.0)).0,
             "controller.external.answer_timeout_ms"
         );
-        let mut nnoc = external("pi", 1000.0);
+        let (field, message) = refused(external("pi", 1000.0));
+        assert_eq!(field, "controller.external.answer_timeout_ms");
+        assert!(message.contains("runtime.liveness_ms"), "{message}");
+        let mut long = external("pi", 500.0);
+        if let Some(e) = long.controller.external.as_mut() {
+            e.startup_timeout_s = 1e9;
+        }
+        assert_eq!(refused(long).0, "controller.external.startup_timeout_s");
+        let mut nnoc = external("pi", 500.0);
         nnoc.controller.kind = super::super::sections::ControllerKind::Nnoc;
         assert_eq!(refused(nnoc).0, "controller.external");
     }

@@ -197,9 +197,6 @@ impl Support {
         // than in this support's first tick, which every support would otherwise wait for.
         commands.connect_now()?;
         measurements.connect_now()?;
-        block
-            .join(id)
-            .with_context(|| format!("support {id} cannot join face `{}`", face.as_str()))?;
         let path = args
             .checkpoint_dir
             .as_ref()
@@ -229,6 +226,12 @@ impl Support {
         if let Some(s) = shears {
             logic.restore_cycle(s.cycle, Some(s.plan));
         }
+        // Joined only once its controller is built: building one (an external controller's
+        // probe) may take longer than the plant waits for a joined support, and a build that
+        // fails must not leave a joined support behind.
+        block
+            .join(id)
+            .with_context(|| format!("support {id} cannot join face `{}`", face.as_str()))?;
         let checkpoints = path
             .filter(|_| config.runtime.checkpoint_every_ticks > 0)
             .map(|p| checkpoint::Writer::spawn(p, id, realtime));
