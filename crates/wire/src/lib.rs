@@ -7,8 +7,10 @@
 //!
 //! Protocol contract (version [`PROTOCOL_VERSION`]; docs/architecture.md is the design of
 //! record):
-//! - every message is a fixed-size `#[repr(C)]` value with a versioned type name and starts
-//!   with a [`Header`]: protocol version, support id, config fingerprint, run id, tick, time;
+//! - every message is a fixed-size `#[repr(C)]` value with a versioned type name; those of a
+//!   tick start with a [`Header`] (protocol version, support id, config fingerprint, run id,
+//!   tick, time); the face's description and a controller's request and answer carry their
+//!   own fields instead;
 //! - data travels on iceoryx2 publish-subscribe only: `measurements` (plant → all, one slice per
 //!   tick, entry j with support j's estimate of the tick before) and `support/<j>/command`
 //!   (support j → plant and monitors: its command with the estimate it was computed from). A
