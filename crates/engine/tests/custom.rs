@@ -117,3 +117,101 @@ fn a_panic_or_a_nan_takes_one_support_out_and_the_rest_finish() {
         }
     }
 }
+
+/// The `longwall` preset's NNOC, out of service from `FAIL_AT_S` on support `FAIL_SUPPORT`.
+#[derive(Debug, Clone)]
+struct FailingNnoc {
+    inner: control::AnyController,
+    fails: bool,
+}
+
+const FAIL_SUPPORT: usize = 5;
+const FAIL_AT_S: f64 = 60.0;
+
+fn longwall_12(kind: ControllerKind) -> scenario::Config {
+    let mut c = presets::longwall();
+    c.face.supports = 12;
+    c.timing.duration_s = 5.0 + 11.0 * 10.5 + 210.0 + 10.0;
+    c.controller.kind = kind;
+    c
+}
+
+impl Controller for FailingNnoc {
+    fn step(&mut self, input: &ControlInput) -> ControlOutput {
+        let mut out = self.inner.step(input);
+        if self.fails && input.t_s >= FAIL_AT_S {
+            out.command_v = f64::NAN;
+        }
+        out
+    }
+    fn resume(&mut self, t: &Takeover) {
+        self.inner.resume(t);
+    }
+    fn nominal_input_gain(&self) -> Option<f64> {
+        self.inner.nominal_input_gain()
+    }
+}
+
+impl SupportController for FailingNnoc {
+    fn save(&self) -> Vec<u8> {
+        Vec::new()
+    }
+    fn restore(&mut self, _: &[u8]) -> Result<(), String> {
+        Ok(())
+    }
+}
+
+fn failing_nnoc(setup: &Setup<'_>) -> Result<Box<dyn SupportController>, String> {
+    let nnoc = longwall_12(ControllerKind::Nnoc)
+        .validate()
+        .map_err(|e| e.to_string())?;
+    let inner = engine::build_controller(&nnoc, setup.support, &Registry::new())
+        .map_err(|e| e.to_string())?
+        .ok_or("no controller")?;
+    Ok(Box::new(FailingNnoc {
+        inner,
+        fails: setup.support == FAIL_SUPPORT,
+    }))
+}
+
+/// Under the reference governor a support out of service is waited for, whatever took it out:
+/// a controller that failed holds its neighbours as a failed sensor does (`--fault stuck:5@60`
+/// on the same face), and they theirs, so the face stops short of its pass without a connector
+/// on its stop (docs/custom.md, "A controller that fails").
+#[test]
+fn under_the_governor_a_failed_controller_is_waited_for_as_a_failed_sensor_is() {
+    let mut c = longwall_12(ControllerKind::Custom);
+    c.controller.custom = Some("name = \"failing-nnoc\"".parse().expect("table"));
+    let registry = Registry::new().with("failing-nnoc", failing_nnoc);
+    let mut engine =
+        Engine::with_registry(c.validate().expect("valid"), None, &registry).expect("engine");
+    while !engine.is_done() {
+        engine.step().expect("step");
+    }
+    let f = engine.faults();
+    assert_eq!(f.degraded.len(), 1, "{:?}", f.degraded);
+    assert_eq!(
+        (f.degraded[0].support, f.degraded[0].tick),
+        (FAIL_SUPPORT, 60_000)
+    );
+    let mut sensor = longwall_12(ControllerKind::Nnoc);
+    sensor.faults = vec![scenario::config::FaultSpec::parse("stuck:5@60").expect("fault")];
+    let mut stuck = Engine::new(sensor.validate().expect("valid"), None).expect("engine");
+    while !stuck.is_done() {
+        stuck.step().expect("step");
+    }
+    for (a, b) in engine
+        .metrics()
+        .tracking()
+        .iter()
+        .zip(stuck.metrics().tracking())
+    {
+        assert!(
+            a.ae_mm > 100.0 && b.ae_mm > 100.0,
+            "support {}: Ae {} mm (failed controller), {} mm (stuck sensor): the face was not held",
+            a.support,
+            a.ae_mm,
+            b.ae_mm
+        );
+    }
+}
