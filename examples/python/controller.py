@@ -32,6 +32,7 @@ Needs the `iceoryx2` package of the same version as the Rust crate (0.10.0).
 
 import argparse
 import ctypes
+import math
 import os
 import signal
 import sys
@@ -84,8 +85,6 @@ class ExternalAnswer(ctypes.Structure):
 
 def sign(x: float) -> float:
     """Rust's f64::signum: +1 for +0 and positive, -1 for -0 and negative."""
-    import math
-
     return math.copysign(1.0, x)
 
 

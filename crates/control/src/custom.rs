@@ -191,11 +191,6 @@ fn guarded<T>(f: impl FnOnce() -> T) -> Result<T, String> {
 }
 
 impl Custom {
-    /// Its registered name.
-    pub fn name(&self) -> &str {
-        &self.name
-    }
-
     /// Why it was taken out of service, if it was.
     pub fn failure(&self) -> Option<&str> {
         match &self.state {

@@ -29,6 +29,8 @@ pub fn registry() -> &'static Registry {
 
 /// Build every support's custom controller once and drop it: the registry's refusal (an unknown
 /// name) or the controller's own (a key of its table) before a run directory or a process.
+/// For the commands whose controllers are built elsewhere (`run`, `host`: in the support
+/// processes; `check`); `sim` builds its own before its run directory.
 pub fn preflight(config: &ValidConfig) -> Result<()> {
     if !matches!(
         config.controller.kind,

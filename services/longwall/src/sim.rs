@@ -25,14 +25,15 @@ pub fn run(args: &SimArgs) -> Result<ExitCode> {
         print!("{}", config.to_toml());
         return Ok(ExitCode::SUCCESS);
     }
-    crate::controllers::preflight(&config)?;
     let input = crate::args::read_input(&args.scenario, &config)?;
+    // Built before the run directory: a custom name or table they refuse leaves nothing behind.
+    let supports = supports(&config, input)?;
     // Ctrl-C from here on stops at the next tick and still writes the run directory.
     let stop = runtime::signals::stop_flag();
     let label = format!("{}-{}", config.preset, config.controller_label());
     let dir = rundir::prepare(args.output.out.as_deref(), &label, args.output.force)?;
     let mut bar = Bar::new(config.timing.duration_s, args.output.quiet);
-    let summary = simulate(&config, input, &dir, &stop, &mut bar)?;
+    let summary = simulate(&config, supports, &dir, &stop, &mut bar)?;
     if !args.output.quiet {
         print!("{}", crate::table::result_table(&summary));
         println!("run directory: {}", dir.display());
@@ -53,20 +54,26 @@ pub fn run(args: &SimArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// One run of the engine into `dir` (prepared): config.toml, trace.csv, summary.json. `stop`
-/// ends it at the next tick, the run marked incomplete.
+/// The supports of an in-process run: the config's controllers (this binary's custom ones
+/// among them), or its open-loop table.
+pub fn supports(config: &ValidConfig, input: Option<InputTable>) -> Result<LocalSupports> {
+    Ok(LocalSupports::with_registry(
+        config,
+        input,
+        crate::controllers::registry(),
+    )?)
+}
+
+/// One run of the engine with `supports` into `dir` (prepared): config.toml, trace.csv,
+/// summary.json. `stop` ends it at the next tick, the run marked incomplete.
 pub fn simulate(
     config: &ValidConfig,
-    input: Option<InputTable>,
+    supports: LocalSupports,
     dir: &Path,
     stop: &AtomicBool,
     progress: &mut dyn Progress,
 ) -> Result<Summary> {
-    let mut supports = InProcess(LocalSupports::with_registry(
-        config,
-        input,
-        crate::controllers::registry(),
-    )?);
+    let mut supports = InProcess(supports);
     let mut engine = Engine::external(config.clone())?;
     rundir::write_text(dir, "config.toml", &config.to_toml())?;
     tracing::info!(preset = %config.preset, controller = config.controller_label(), supports = config.face.supports, ticks = config.ticks(), dir = %dir.display(), "sim starting");

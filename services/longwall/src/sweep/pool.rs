@@ -122,7 +122,8 @@ fn run_one(out: &Path, p: &Planned, stop: &AtomicBool, slot: &AtomicU64) -> Resu
     let label = format!("{}-{}", p.config.preset, p.config.controller_label());
     // An interrupted run of this point is replaced; a finished one was never scheduled.
     let dir = runtime::rundir::prepare(Some(&out.join(&p.dir)), &label, true)?;
-    crate::sim::simulate(&p.config, None, &dir, stop, &mut SlotProgress(slot))
+    let supports = crate::sim::supports(&p.config, None)?;
+    crate::sim::simulate(&p.config, supports, &dir, stop, &mut SlotProgress(slot))
 }
 
 /// A point's progress, as simulated ms in its thread's slot.

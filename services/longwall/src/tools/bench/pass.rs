@@ -77,7 +77,7 @@ pub fn run(args: &PassArgs) -> Result<ExitCode> {
         );
         let s = crate::sim::simulate(
             &config,
-            None,
+            crate::sim::supports(&config, None)?,
             &run_dir,
             &stop,
             &mut runtime::progress::Silent,
