@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Regenerates docs/results.md's cooperation table: the `longwall` preset on 40 supports, healthy and
 # with each scenario file, under every cooperation mode (NNOC). Fifteen 800 s runs of about 35 s
-# each, two at a time. Usage: scripts/cooperation-table.sh [path/to/longwall]
+# each, two at a time. Usage: scripts/cooperation-table.sh [path/to/longwall];
+# scripts/tables.py scripts/cooperation-table.sh writes it into the page, stamped.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=${1:-target/release/longwall}

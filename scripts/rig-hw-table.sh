@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# Regenerates docs/results.md's `paper-rig-hw` tables: PI and NNOC (tunings paper and robust) per
+# docs/results.md's `paper-rig-hw` tables (sections calibration, one-at-a-time, flat-error): PI and NNOC (tunings paper and robust) per
 # cylinder on the preset (led by the valve's dead band) and on a friction-led calibration, next
 # to Table 2; then each non-ideality switched on alone. Thirty 9 s runs, a few seconds in all.
-# Usage: scripts/rig-hw-table.sh [path/to/longwall]
+# Usage: scripts/rig-hw-table.sh [path/to/longwall]; scripts/tables.py scripts/rig-hw-table.sh
+# writes them into the page, stamped.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=${1:-target/release/longwall}
@@ -43,6 +44,7 @@ for key, value in [('dead_band_v', '0.5'), ('coulomb_n', '800.0'), ('breakaway_n
     friction = setting(friction, key, value)
 controllers = [('PI', 'pi', None), ('NNOC paper', 'nnoc', 'paper'), ('NNOC robust', 'nnoc', 'robust')]
 
+print('<!-- section: calibration -->')
 print('| calibration | controller | cylinder 1 | cylinder 2 | cylinder 3 | worst off Table 2 PI |')
 print('|---|---|---|---|---|---|')
 print('| Table 2 (rig) | PI | 2.87 / 4.31 / 0.59 | 2.87 / 4.10 / 0.60 | 2.64 / 3.99 / 0.57 | |')
@@ -67,7 +69,7 @@ cases = [('none (`paper-rig`)', plain),
          ('dead band alone (1.5 V)', setting(valve_only, 'spool', '"ideal"')),
          ('seal friction alone (150 / 200 N)', without(hw, 'valve')),
          ('all (`paper-rig-hw`)', hw)]
-print()
+print('<!-- section: one-at-a-time -->')
 print('| switched on | PI mean Ae mm | NNOC paper mean Ae mm | NNOC robust mean Ae mm | PI / NNOC robust |')
 print('|---|---|---|---|---|')
 for i, (label, text) in enumerate(cases):
@@ -80,7 +82,7 @@ for i, (label, text) in enumerate(cases):
 # The floor on Se/Ae that Table 2's 0.21 runs into: an error that follows the push's reference
 # (100 mm in 4 s along the septic smootherstep) until it reaches c and then stays at c, scored
 # over the push plus 1 s as every index here is.
-print()
+print('<!-- section: flat-error -->')
 print('| flat error c mm | Ae mm | Se mm | Se/Ae |')
 print('|---|---|---|---|')
 for c in (2.2, 2.87, 3.2):

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# Regenerates docs/results.md's `paper-rig-hw` constant-speed tables: PI per cylinder with the push
+# docs/results.md's `paper-rig-hw` constant-speed tables (sections trapezoid, flat-error): PI per cylinder with the push
 # made trapezoidal (schedule.profile = "trapezoid") at several accelerations, next to Table 2
 # and to the smooth push; NNOC at one acceleration; then the Se/Ae floor of a flat error on
 # each profile. Twelve 9 s runs, a few seconds in all.
-# Usage: scripts/rig-hw-trapezoid.sh [path/to/longwall]
+# Usage: scripts/rig-hw-trapezoid.sh [path/to/longwall]; scripts/tables.py
+# scripts/rig-hw-trapezoid.sh writes them into the page, stamped.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=${1:-target/release/longwall}
@@ -67,6 +68,7 @@ def row(label, result, pi):
         behind = '%.0f %%' % (100 * min(b for _, b in result))
     print('| %s | %s | %s | %s |' % (label, ' | '.join(cells), worst, behind))
 
+print('<!-- section: trapezoid -->')
 print('| push (`paper-rig-hw` unless said) | cylinder 1 | cylinder 2 | cylinder 3 | worst off Table 2 | PI behind y_d |')
 print('|---|---|---|---|---|---|')
 print('| Table 2 (rig), PI | 2.87 / 4.31 / 0.59 | 2.87 / 4.10 / 0.60 | 2.64 / 3.99 / 0.57 | | |')
@@ -99,7 +101,7 @@ def trapezoid_mm(accel):
         return 1e3 * (stroke_m - 0.5 * (v / t_r) * (duration_s - t) ** 2)
     return y
 
-print()
+print('<!-- section: flat-error -->')
 print('| profile | flat error c mm | Ae mm | Se mm | Se/Ae |')
 print('|---|---|---|---|---|')
 for label, yd in [('smooth', smooth_mm), ('trapezoid 0.1 m/s²', trapezoid_mm(0.1)),

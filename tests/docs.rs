@@ -377,3 +377,119 @@ Bad: `crates/engine/src/nowhere.rs`, `controller.stall_watch.on_stal`, `face.joi
         ],
     );
 }
+
+/// The pages whose every table must be written by a script (or marked as describing).
+const MEASURED_PAGES: [&str; 2] = ["docs/results.md", "docs/performance.md"];
+
+/// Tables outside a `<!-- table: … -->` block, script blocks whose script does not exist or
+/// that carry no stamp of `scripts/tables.py`, and unclosed blocks.
+fn unstamped_tables(file: &str, text: &str) -> Vec<Broken> {
+    let broken = |cited: &str, why| Broken {
+        file: file.to_owned(),
+        cited: cited.to_owned(),
+        why,
+    };
+    let mut found = Vec::new();
+    // The block being read: its opening line, and whether a stamp was seen in it.
+    let mut open: Option<(String, bool)> = None;
+    let mut in_code = false;
+    for line in text.lines() {
+        if line.starts_with("```") {
+            in_code = !in_code;
+            continue;
+        }
+        if in_code {
+            continue;
+        }
+        if let Some(head) = line
+            .strip_prefix("<!-- table: ")
+            .and_then(|l| l.strip_suffix(" -->"))
+        {
+            if let Some((previous, _)) = open.take() {
+                found.push(broken(&previous, "a table block not closed"));
+            }
+            let script = head.split_whitespace().next().unwrap_or_default();
+            if script != "described" && !repo().join(script).is_file() {
+                found.push(broken(script, "a table block naming no script"));
+            }
+            open = Some((head.to_owned(), script == "described"));
+        } else if line == "<!-- /table -->" {
+            match open.take() {
+                Some((head, false)) => found.push(broken(&head, "a table with no stamp")),
+                Some(_) => {}
+                None => found.push(broken(line, "a table block closed twice")),
+            }
+        } else if line.starts_with("*Written by `") {
+            if let Some((_, stamped)) = open.as_mut() {
+                *stamped = true;
+            }
+        } else if line.starts_with('|') && open.is_none() {
+            found.push(broken(line, "a table no script writes"));
+        }
+    }
+    if let Some((head, _)) = open {
+        found.push(broken(&head, "a table block not closed"));
+    }
+    found
+}
+
+#[test]
+fn every_table_of_figures_is_written_and_stamped_by_a_script() {
+    let mut broken = Vec::new();
+    for page in MEASURED_PAGES {
+        let text = std::fs::read_to_string(repo().join(page)).expect("a page");
+        broken.extend(unstamped_tables(page, &text));
+    }
+    assert!(
+        broken.is_empty(),
+        "{} tables not written by a script (scripts/tables.py SCRIPT writes them):\n{}",
+        broken.len(),
+        broken
+            .iter()
+            .map(|b| format!("{}: `{}`: {}", b.file, b.cited, b.why))
+            .collect::<Vec<_>>()
+            .join("\n")
+    );
+}
+
+/// A loose table, an unstamped block, a block naming no script and an open block are caught;
+/// a stamped block, a described one and a table in a code block are not.
+#[test]
+fn a_planted_unstamped_table_fails() {
+    let planted = "\
+<!-- table: scripts/face-tables.sh table2 -->
+| a | b |
+*Written by `scripts/face-tables.sh` on 2 × CPU, 2026-12-24, commit 0000000.*
+<!-- /table -->
+<!-- table: described -->
+| c | d |
+<!-- /table -->
+```
+| in code |
+```
+| loose |
+<!-- table: scripts/face-tables.sh -->
+| unstamped |
+<!-- /table -->
+<!-- table: scripts/nowhere.sh -->
+*Written by `scripts/nowhere.sh` on 2 × CPU, 2026-12-24, commit 0000000.*
+<!-- /table -->
+<!-- table: described -->
+";
+    let found: Vec<(String, &str)> = unstamped_tables("planted.md", planted)
+        .into_iter()
+        .map(|b| (b.cited, b.why))
+        .collect();
+    assert_eq!(
+        found,
+        [
+            ("| loose |".to_owned(), "a table no script writes"),
+            ("scripts/face-tables.sh".to_owned(), "a table with no stamp"),
+            (
+                "scripts/nowhere.sh".to_owned(),
+                "a table block naming no script"
+            ),
+            ("described".to_owned(), "a table block not closed"),
+        ],
+    );
+}
