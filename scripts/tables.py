@@ -13,7 +13,7 @@ the script which writes it:
 sections (a line `<!-- section: NAME -->` starts one; a script without such lines prints one
 section with no name), and replaces the body of every block of docs/*.md that names SCRIPT and
 the section with the section and a stamp: the machine (nproc, the CPU model), the date (UTC)
-and the commit, marked when tracked files outside docs/ differ from it. The stamp has this one
+and the commit the script starts from, marked when tracked files outside docs/ differ from it. The stamp has this one
 home. A section no block takes, or a block of SCRIPT whose section the run did not print, is an
 error, and no file is written then.
 
@@ -82,7 +82,11 @@ def main(argv):
     if not os.path.isfile(os.path.join(ROOT, script)):
         print('tables.py: no script %s' % script, file=sys.stderr)
         return 2
+    # The stamp is of the tree the script starts from, and of the day it starts.
     started = datetime.datetime.now(datetime.timezone.utc)
+    command = ' '.join([script, *argv[2:]])
+    stamp = '*Written by `%s` on %s, %s, %s.*' % (
+        command, machine(), started.strftime('%Y-%m-%d'), commit())
     run = subprocess.run([os.path.join(ROOT, script), *argv[2:]], cwd=ROOT, stdout=subprocess.PIPE,
                          text=True)
     if run.returncode != 0:
@@ -90,9 +94,6 @@ def main(argv):
               file=sys.stderr)
         return 1
     printed = sections(run.stdout)
-    command = ' '.join([script, *argv[2:]])
-    stamp = '*Written by `%s` on %s, %s, %s.*' % (
-        command, machine(), started.strftime('%Y-%m-%d'), commit())
 
     docs = os.path.join(ROOT, 'docs')
     texts, taken = {}, set()

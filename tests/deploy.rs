@@ -74,6 +74,7 @@ fn deploy_files_are_in_sync_and_valid() {
     for unit in [
         "longwall-plant.service",
         "longwall-support@.service",
+        "longwall-host@.service",
         "longwall-face.target",
     ] {
         let text = std::fs::read_to_string(root.join("deploy/systemd").join(unit)).expect("unit");
@@ -88,6 +89,7 @@ fn deploy_files_are_in_sync_and_valid() {
             "verify",
             "longwall-plant.service",
             "longwall-support@3.service",
+            "longwall-host@b.service",
             "longwall-face.target",
         ])
         .output()
@@ -129,6 +131,7 @@ fn default_startup_timeout(binary: &Path) -> String {
 /// timeouts agree with each other, with the binaries' defaults and with TimeoutStartSec.
 #[test]
 fn the_units_agree_on_their_user_and_timeouts() {
+    let plant = unit("longwall-plant.service");
     for (name, binary) in [
         ("longwall-plant.service", runtime_binary("longwall-plant")),
         (
@@ -145,11 +148,33 @@ fn the_units_agree_on_their_user_and_timeouts() {
             "{name}: ExecStart and TimeoutStartSec disagree"
         );
         assert_eq!(default_startup_timeout(&binary), timeout, "{name}");
+        assert_eq!(
+            unit_value(&text, "TimeoutStopSec"),
+            unit_value(&plant, "TimeoutStopSec"),
+            "{name}"
+        );
     }
+    // `longwall host` passes its agent and supports the binaries' default startup timeout.
+    let host = unit("longwall-host@.service");
+    assert_eq!(unit_value(&host, "User"), "longwall");
+    assert_eq!(unit_value(&host, "Group"), "longwall");
+    assert_eq!(
+        unit_value(&host, "TimeoutStartSec"),
+        default_startup_timeout(&runtime_binary("longwall-support"))
+    );
+    assert_eq!(
+        unit_value(&host, "TimeoutStopSec"),
+        unit_value(&plant, "TimeoutStopSec")
+    );
+    assert_eq!(
+        unit_value(&host, "EnvironmentFile"),
+        unit_value(&plant, "EnvironmentFile")
+    );
 }
 
 /// install.sh checks its inputs before it installs anything: it finds the binaries under
-/// CARGO_TARGET_DIR, and refuses a config whose face is not of N supports.
+/// CARGO_TARGET_DIR, refuses a config whose face is not of N supports, and a remote host that
+/// the config does not list or that runs the plant.
 #[test]
 fn install_refuses_a_config_of_another_size() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
@@ -178,17 +203,42 @@ fn install_refuses_a_config_of_another_size() {
         !out.status.success() && err.contains("/nonexistent-target/release/longwall is missing"),
         "{err}"
     );
+    // A remote host must be one of the config's [[hosts]], and not the plant's.
+    let install_host = |name: &str| {
+        Command::new("bash")
+            .current_dir(&root)
+            .env("CARGO_TARGET_DIR", target)
+            .args([
+                "deploy/systemd/install.sh",
+                "--host",
+                name,
+                "deploy/hosts/loopback.toml",
+            ])
+            .output()
+            .expect("bash")
+    };
+    for (name, why) in [
+        ("c", "has no host `c` in its [[hosts]] (it lists: a,b)"),
+        ("a", "host `a` runs the plant"),
+    ] {
+        let out = install_host(name);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success() && err.contains(why),
+            "--host {name}: {err}"
+        );
+    }
 }
 
 /// A unit's ExecStart for this machine: the binaries of this build, the config, the face, the
-/// support id and the state directory given.
-fn exec_line(text: &str, config: &Path, face: &str, id: usize, state: &Path) -> Vec<String> {
+/// instance (a support's id, a host's name) and the state directory given.
+fn exec_line(text: &str, config: &Path, face: &str, instance: &str, state: &Path) -> Vec<String> {
     let bin_dir = Path::new(LONGWALL).parent().expect("bin dir");
     unit_value(text, "ExecStart")
         .replace("/usr/local/bin", &bin_dir.display().to_string())
         .replace("${LONGWALL_CONFIG}", &config.display().to_string())
         .replace("${LONGWALL_FACE}", face)
-        .replace("%i", &id.to_string())
+        .replace("%i", instance)
         .replace("/var/lib/longwall", &state.display().to_string())
         .split_whitespace()
         .map(str::to_owned)
@@ -218,11 +268,11 @@ fn run_units(
         &unit("longwall-plant.service"),
         config,
         face,
-        0,
+        "",
         state,
     ));
     let mut children: Vec<_> = (0..supports)
-        .map(|j| spawn(exec_line(support_unit, config, face, j, state)))
+        .map(|j| spawn(exec_line(support_unit, config, face, &j.to_string(), state)))
         .collect();
     let status = wait_with_watchdog(&mut plant, Duration::from_secs(120), "the plant unit");
     assert!(status.success(), "the plant failed: {status}");
@@ -313,6 +363,95 @@ fn the_units_run_a_face_twice_and_each_run_is_its_own() {
         "the old run's checkpoints must be refused: {again_err}"
     );
     assert_eq!(summary(&again)["trace_sha256"], expected);
+    assert_clean(&face);
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// A child process killed when the test ends, also when it fails.
+struct Killed(std::process::Child);
+
+impl Drop for Killed {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// The host unit's command line, as written, runs host b of the loopback face beside
+/// `longwall run` on host a: both end cleanly, the face equals `sim` bit for bit, and the
+/// host's state directory holds its share of the run.
+#[test]
+fn the_host_unit_joins_a_face_across_hosts() {
+    let face = face_name("hostunit");
+    let dir = scratch(&face);
+    // Ports of this test's own (tests/hosts.rs takes 30 000 and up).
+    let port = 20_000 + (std::process::id() % 5_000) as u16 * 2;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let written =
+        std::fs::read_to_string(root.join("deploy/hosts/loopback.toml")).expect("loopback.toml");
+    let text = written
+        .replace("tcp/127.0.0.1:7451", &format!("tcp/127.0.0.1:{port}"))
+        .replace("tcp/127.0.0.1:7452", &format!("tcp/127.0.0.1:{}", port + 1));
+    assert_eq!(
+        text.matches(&format!(":{port}\"")).count(),
+        1,
+        "host a's endpoint"
+    );
+    let config = dir.join("face.toml");
+    std::fs::write(&config, text).expect("config");
+    let config_arg = config.to_str().expect("utf8");
+    let sim = dir.join("sim");
+    let (status, err) = run_to_end(
+        &[
+            "sim",
+            config_arg,
+            "--quiet",
+            "--out",
+            sim.to_str().expect("utf8"),
+        ],
+        Duration::from_secs(60),
+    );
+    assert!(status.success(), "{err}");
+
+    let state = dir.join("state");
+    let argv = exec_line(&unit("longwall-host@.service"), &config, &face, "b", &state);
+    let mut host = Killed(
+        Command::new(&argv[0])
+            .args(&argv[1..])
+            .env("RUST_LOG", "warn")
+            .stdin(std::process::Stdio::null())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("spawn the host unit's command"),
+    );
+    let run = dir.join("a");
+    let (status, err) = run_to_end(
+        &[
+            "run",
+            config_arg,
+            "--face",
+            &face,
+            "--quiet",
+            "--out",
+            run.to_str().expect("utf8"),
+        ],
+        Duration::from_secs(120),
+    );
+    assert!(status.success(), "host a: {err}");
+    let status = wait_with_watchdog(&mut host.0, Duration::from_secs(60), "the host unit");
+    assert!(status.success(), "host b ended with {status}");
+    assert_eq!(
+        summary(&run)["trace_sha256"],
+        summary(&sim)["trace_sha256"],
+        "the face across hosts differs from sim"
+    );
+    let share = state.join("hosts/b");
+    assert!(
+        share.join("config.toml").is_file(),
+        "{} holds host b's share of the run",
+        share.display()
+    );
     assert_clean(&face);
     let _ = std::fs::remove_dir_all(dir);
 }

@@ -3,16 +3,55 @@
 # the config (which must have N supports), the units, and one longwall-support@<j> per support
 # wanted by longwall-face.target.
 #   sudo deploy/systemd/install.sh N [CONFIG]
+# On another host of a face across hosts (a `[[hosts]]` entry other than the first, which runs
+# the plant): the user, the binaries, the config and longwall-host@NAME, enabled.
+#   sudo deploy/systemd/install.sh --host NAME CONFIG
 # The binaries come from ${CARGO_TARGET_DIR:-target}/release (build them with
 # `cargo build --release --bins` first).
 set -euo pipefail
-n=${1:?usage: install.sh N [CONFIG]}
-config=${2:-deploy/presets/face.toml}
 here=$(cd "$(dirname "$0")" && pwd)
 bin=${CARGO_TARGET_DIR:-target}/release
-for b in longwall longwall-plant longwall-support; do
+for b in longwall longwall-plant longwall-support longwall-host; do
   [ -x "$bin/$b" ] || { echo "install.sh: $bin/$b is missing: run \`cargo build --release --bins\` first" >&2; exit 1; }
 done
+
+# What every host gets: the user, the binaries, the config, iceoryx2's config, the environment.
+install_common() {
+  id -u longwall >/dev/null 2>&1 || useradd --system --no-create-home --home-dir /var/lib/longwall --shell /usr/sbin/nologin longwall
+  install -m 0755 "$bin/longwall" "$bin/longwall-plant" "$bin/longwall-support" "$bin/longwall-host" /usr/local/bin/
+  install -d /etc/longwall
+  install -m 0644 "$1" /etc/longwall/face.toml
+  install -d /etc/iceoryx2
+  install -m 0644 "$here/../iceoryx2.toml" /etc/iceoryx2/iceoryx2.toml
+  [ -f /etc/longwall/longwall.env ] || install -m 0644 "$here/longwall.env" /etc/longwall/longwall.env
+}
+
+if [ "${1:-}" = --host ]; then
+  name=${2:?usage: install.sh --host NAME CONFIG}
+  config=${3:?usage: install.sh --host NAME CONFIG}
+  "$bin/longwall" check "$config" >/dev/null || exit 1
+  # The [[hosts]] names in their order, as the binaries resolve the config.
+  hosts=$("$bin/longwall" host "$config" --name "$name" --print-config |
+    awk '/^\[\[hosts\]\]/ {h = 1; next} /^\[/ {h = 0} h && /^name = / {gsub(/"/, "", $3); print $3}')
+  first=$(echo "$hosts" | head -n 1)
+  if ! echo "$hosts" | grep -qx -- "$name"; then
+    echo "install.sh: $config has no host \`$name\` in its [[hosts]] (it lists: $(echo $hosts | tr ' ' ','))" >&2
+    exit 1
+  fi
+  if [ "$name" = "$first" ]; then
+    echo "install.sh: host \`$name\` runs the plant: install it with \`install.sh N $config\`, not --host" >&2
+    exit 1
+  fi
+  install_common "$config"
+  install -m 0644 "$here/longwall-host@.service" /etc/systemd/system/
+  systemctl daemon-reload
+  systemctl enable "longwall-host@$name.service"
+  echo "installed host $name of $config: systemctl start longwall-host@$name.service"
+  exit 0
+fi
+
+n=${1:?usage: install.sh N [CONFIG], or install.sh --host NAME CONFIG}
+config=${2:-deploy/presets/face.toml}
 case $n in ''|*[!0-9]*) echo "install.sh: N must be a number of supports, got '$n'" >&2; exit 1;; esac
 # The config is checked by the binaries themselves, and must be for N supports.
 checked=$("$bin/longwall" check "$config") || exit 1
@@ -21,13 +60,8 @@ if [ "$supports" != "$n" ]; then
   echo "install.sh: $config is a face of $supports supports, not $n: set face.supports = $n (and its duration) or install $supports" >&2
   exit 1
 fi
-id -u longwall >/dev/null 2>&1 || useradd --system --no-create-home --home-dir /var/lib/longwall --shell /usr/sbin/nologin longwall
-install -m 0755 "$bin/longwall" "$bin/longwall-plant" "$bin/longwall-support" /usr/local/bin/
-install -d /etc/longwall /etc/systemd/system/longwall-face.target.wants
-install -m 0644 "$config" /etc/longwall/face.toml
-install -d /etc/iceoryx2
-install -m 0644 "$here/../iceoryx2.toml" /etc/iceoryx2/iceoryx2.toml
-[ -f /etc/longwall/longwall.env ] || install -m 0644 "$here/longwall.env" /etc/longwall/longwall.env
+install_common "$config"
+install -d /etc/systemd/system/longwall-face.target.wants
 install -m 0644 "$here"/longwall-plant.service "$here"/longwall-support@.service "$here"/longwall-face.target /etc/systemd/system/
 ln -sf /etc/systemd/system/longwall-plant.service /etc/systemd/system/longwall-face.target.wants/
 for ((j = 0; j < n; j++)); do

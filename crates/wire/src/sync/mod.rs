@@ -13,6 +13,7 @@
 
 use std::fs::{File, OpenOptions};
 use std::mem::size_of;
+use std::os::unix::fs::OpenOptionsExt;
 use std::path::PathBuf;
 use std::sync::atomic::Ordering;
 
@@ -114,10 +115,13 @@ impl LockstepBlock {
             drop(existing);
         }
         let _ = std::fs::remove_file(&path);
+        // Only the face's own user may read or bump the block (docs/security.md): the
+        // processes of a face run as one user, and no other needs it.
         let file = OpenOptions::new()
             .read(true)
             .write(true)
             .create_new(true)
+            .mode(0o600)
             .open(&path)
             .map_err(|e| sync_err(&path, format!("cannot create: {e}")))?;
         let len = Self::size_for(supports);

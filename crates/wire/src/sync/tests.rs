@@ -95,3 +95,17 @@ fn a_support_that_left_is_not_waited_for() {
     );
     assert_eq!(plant.joins(1), 1);
 }
+
+/// The block is the face user's alone: no other user may read or bump it.
+#[test]
+fn only_the_faces_user_may_open_the_block() {
+    use std::os::unix::fs::PermissionsExt;
+    let face = FaceName::new(&format!("unit-mode-{}", std::process::id())).expect("name");
+    let plant = LockstepBlock::create(&face, 2, 1, 5).expect("create");
+    let mode = std::fs::metadata(super::block_path(&face))
+        .expect("the block's file")
+        .permissions()
+        .mode();
+    assert_eq!(mode & 0o777, 0o600, "mode {mode:o}");
+    drop(plant);
+}
