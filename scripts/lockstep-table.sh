@@ -24,7 +24,7 @@ sizes = sorted({c['supports'] for c in cases})
 at = {(c['transport'], c['supports']): c for c in cases}
 for size in sizes:
     f, e, i, u = (at[(t, size)] for t in ('floor', 'engine', 'iceoryx2', 'uds'))
-    print('| %d | %s | %s (%.2g) | %s (%.3g) %.2f | %s (%.3g) %.2f | %s / %s / %s |' % (
+    print('| %d | %s | %s (%.2f) | %s (%.1f) %.2f | %s (%.1f) %.2f | %s / %s / %s |' % (
         size, n(f['ticks_per_s']), n(e['ticks_per_s']), e['support_tick_us'],
         n(i['ticks_per_s']), i['support_tick_us'], i['floor_ratio'],
         n(u['ticks_per_s']), u['support_tick_us'], u['floor_ratio'],
@@ -46,5 +46,6 @@ if p:
                        ('support_controller_us', 'a support: controller'),
                        ('support_publish_us', 'a support: publish'),
                        ('support_done_us', 'a support: done')]:
-        print('| %s | %.3g |' % (label, p[key]))
+        v = p[key]
+        print('| %s | %s |' % (label, n(v) if v >= 100 else '%.3g' % v))
 PY

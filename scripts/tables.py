@@ -13,7 +13,8 @@ the script which writes it:
 sections (a line `<!-- section: NAME -->` starts one; a script without such lines prints one
 section with no name), and replaces the body of every block of docs/*.md that names SCRIPT and
 the section with the section and a stamp: the machine (nproc, the CPU model), the date (UTC)
-and the commit the script starts from, marked when tracked files outside docs/ differ from it. The stamp has this one
+and the commit the script starts from, marked when tracked files other than Markdown pages
+differ from it. The stamp has this one
 home. A section no block takes, or a block of SCRIPT whose section the run did not print, is an
 error, and no file is written then.
 
@@ -52,8 +53,9 @@ def commit():
                               check=True).stdout.strip()
     try:
         sha = git('rev-parse', '--short', 'HEAD')
+        # Pages do not change a figure: only code, configs and scripts mark the stamp.
         changed = [line for line in git('status', '--porcelain', '--untracked-files=no').splitlines()
-                   if not line[3:].startswith('docs/')]
+                   if not line[3:].endswith('.md')]
     except (OSError, subprocess.CalledProcessError):
         return 'no git commit'
     return 'commit %s%s' % (sha, ' with uncommitted changes' if changed else '')

@@ -75,6 +75,7 @@ fn deploy_files_are_in_sync_and_valid() {
         "longwall-plant.service",
         "longwall-support@.service",
         "longwall-host@.service",
+        "longwall-gateway.service",
         "longwall-face.target",
     ] {
         let text = std::fs::read_to_string(root.join("deploy/systemd").join(unit)).expect("unit");
@@ -90,6 +91,7 @@ fn deploy_files_are_in_sync_and_valid() {
             "longwall-plant.service",
             "longwall-support@3.service",
             "longwall-host@b.service",
+            "longwall-gateway.service",
             "longwall-face.target",
         ])
         .output()
@@ -154,6 +156,19 @@ fn the_units_agree_on_their_user_and_timeouts() {
             "{name}"
         );
     }
+    // The gateway's flag is the plant's and the supports' (FaceProcess), with their default.
+    let gateway = unit("longwall-gateway.service");
+    assert_eq!(unit_value(&gateway, "User"), "longwall");
+    let timeout = unit_value(&gateway, "TimeoutStartSec");
+    assert!(unit_value(&gateway, "ExecStart").contains(&format!("--startup-timeout-s {timeout}")));
+    assert_eq!(
+        timeout,
+        default_startup_timeout(&runtime_binary("longwall-support"))
+    );
+    assert_eq!(
+        unit_value(&gateway, "TimeoutStopSec"),
+        unit_value(&plant, "TimeoutStopSec")
+    );
     // `longwall host` passes its agent and supports the binaries' default startup timeout.
     let host = unit("longwall-host@.service");
     assert_eq!(unit_value(&host, "User"), "longwall");
@@ -377,11 +392,12 @@ impl Drop for Killed {
     }
 }
 
-/// The host unit's command line, as written, runs host b of the loopback face beside
-/// `longwall run` on host a: both end cleanly, the face equals `sim` bit for bit, and the
-/// host's state directory holds its share of the run.
+/// The units' command lines, as written, run the loopback face across two hosts: on host a the
+/// plant, the gateway and supports 0..=4, on host b `longwall-host@b`. Every process ends
+/// cleanly, the plant's run equals `sim` bit for bit with the gateway's hosts.json in its run
+/// directory, and host b's state directory holds its share of the run.
 #[test]
-fn the_host_unit_joins_a_face_across_hosts() {
+fn the_host_and_gateway_units_run_a_face_across_hosts() {
     let face = face_name("hostunit");
     let dir = scratch(&face);
     // Ports of this test's own (tests/hosts.rs takes 30 000 and up).
@@ -399,12 +415,11 @@ fn the_host_unit_joins_a_face_across_hosts() {
     );
     let config = dir.join("face.toml");
     std::fs::write(&config, text).expect("config");
-    let config_arg = config.to_str().expect("utf8");
     let sim = dir.join("sim");
     let (status, err) = run_to_end(
         &[
             "sim",
-            config_arg,
+            config.to_str().expect("utf8"),
             "--quiet",
             "--out",
             sim.to_str().expect("utf8"),
@@ -414,38 +429,55 @@ fn the_host_unit_joins_a_face_across_hosts() {
     assert!(status.success(), "{err}");
 
     let state = dir.join("state");
-    let argv = exec_line(&unit("longwall-host@.service"), &config, &face, "b", &state);
-    let mut host = Killed(
-        Command::new(&argv[0])
-            .args(&argv[1..])
-            .env("RUST_LOG", "warn")
-            .stdin(std::process::Stdio::null())
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .expect("spawn the host unit's command"),
-    );
-    let run = dir.join("a");
-    let (status, err) = run_to_end(
-        &[
-            "run",
-            config_arg,
-            "--face",
-            &face,
-            "--quiet",
-            "--out",
-            run.to_str().expect("utf8"),
-        ],
-        Duration::from_secs(120),
-    );
-    assert!(status.success(), "host a: {err}");
-    let status = wait_with_watchdog(&mut host.0, Duration::from_secs(60), "the host unit");
-    assert!(status.success(), "host b ended with {status}");
+    let spawn = |unit_name: &str, instance: &str| {
+        let argv = exec_line(&unit(unit_name), &config, &face, instance, &state);
+        Killed(
+            Command::new(&argv[0])
+                .args(&argv[1..])
+                .env("RUST_LOG", "warn")
+                .stdin(std::process::Stdio::null())
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::null())
+                .spawn()
+                .unwrap_or_else(|e| panic!("{unit_name}: {e}")),
+        )
+    };
+    let mut host_b = spawn("longwall-host@.service", "b");
+    let mut plant = spawn("longwall-plant.service", "");
+    let mut gateway = spawn("longwall-gateway.service", "");
+    let mut supports: Vec<Killed> = (0..5)
+        .map(|j| spawn("longwall-support@.service", &j.to_string()))
+        .collect();
+    let status = wait_with_watchdog(&mut plant.0, Duration::from_secs(120), "the plant unit");
+    assert!(status.success(), "the plant ended with {status}");
+    for (what, child) in [
+        ("the gateway unit", &mut gateway),
+        ("the host unit", &mut host_b),
+    ]
+    .into_iter()
+    .chain(supports.iter_mut().map(|s| ("a support unit", s)))
+    {
+        let status = wait_with_watchdog(&mut child.0, Duration::from_secs(60), what);
+        assert!(status.success(), "{what} ended with {status}");
+    }
+    wire_cleanup(&face);
+    let runs: Vec<PathBuf> = std::fs::read_dir(state.join("runs"))
+        .expect("runs/")
+        .flatten()
+        .map(|e| e.path())
+        .collect();
+    assert_eq!(runs.len(), 1, "one run directory: {runs:?}");
+    let run = &runs[0];
     assert_eq!(
-        summary(&run)["trace_sha256"],
+        summary(run)["trace_sha256"],
         summary(&sim)["trace_sha256"],
         "the face across hosts differs from sim"
     );
+    let hosts: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(run.join("hosts.json")).expect("the gateway's hosts.json"),
+    )
+    .expect("json");
+    assert_eq!(hosts["hosts"][0]["name"], "b", "{hosts}");
     let share = state.join("hosts/b");
     assert!(
         share.join("config.toml").is_file(),
@@ -453,5 +485,6 @@ fn the_host_unit_joins_a_face_across_hosts() {
         share.display()
     );
     assert_clean(&face);
+    assert_clean(&format!("{face}-b"));
     let _ = std::fs::remove_dir_all(dir);
 }

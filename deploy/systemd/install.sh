@@ -3,8 +3,9 @@
 # the config (which must have N supports), the units, and one longwall-support@<j> per support
 # wanted by longwall-face.target.
 #   sudo deploy/systemd/install.sh N [CONFIG]
-# On another host of a face across hosts (a `[[hosts]]` entry other than the first, which runs
-# the plant): the user, the binaries, the config and longwall-host@NAME, enabled.
+# With `[[hosts]]` in CONFIG this host is the first of them: the plant, that host's range of
+# supports and longwall-gateway.service. On another host of the face (a `[[hosts]]` entry other
+# than the first): the user, the binaries, the config and longwall-host@NAME, enabled.
 #   sudo deploy/systemd/install.sh --host NAME CONFIG
 # The binaries come from ${CARGO_TARGET_DIR:-target}/release (build them with
 # `cargo build --release --bins` first).
@@ -26,13 +27,20 @@ install_common() {
   [ -f /etc/longwall/longwall.env ] || install -m 0644 "$here/longwall.env" /etc/longwall/longwall.env
 }
 
+# The config's [[hosts]] in their order, as the binaries resolve it: "name first last" per host.
+hosts_of() {
+  "$bin/longwall" sim "$1" --print-config | awk '
+    /^\[\[hosts\]\]/ {h = 1; next}
+    /^\[/ {h = 0}
+    h && /^name = / {gsub(/"/, "", $3); name = $3}
+    h && /^supports = / {gsub(/[\[\],]/, " "); print name, $3, $4}'
+}
+
 if [ "${1:-}" = --host ]; then
   name=${2:?usage: install.sh --host NAME CONFIG}
   config=${3:?usage: install.sh --host NAME CONFIG}
   "$bin/longwall" check "$config" >/dev/null || exit 1
-  # The [[hosts]] names in their order, as the binaries resolve the config.
-  hosts=$("$bin/longwall" host "$config" --name "$name" --print-config |
-    awk '/^\[\[hosts\]\]/ {h = 1; next} /^\[/ {h = 0} h && /^name = / {gsub(/"/, "", $3); print $3}')
+  hosts=$(hosts_of "$config" | cut -d ' ' -f 1)
   first=$(echo "$hosts" | head -n 1)
   if ! echo "$hosts" | grep -qx -- "$name"; then
     echo "install.sh: $config has no host \`$name\` in its [[hosts]] (it lists: $(echo $hosts | tr ' ' ','))" >&2
@@ -60,12 +68,25 @@ if [ "$supports" != "$n" ]; then
   echo "install.sh: $config is a face of $supports supports, not $n: set face.supports = $n (and its duration) or install $supports" >&2
   exit 1
 fi
+# A face across hosts: this host (the first of [[hosts]]) runs the plant, its own range of
+# supports and the gateway; every other host runs longwall-host@NAME (install.sh --host).
+first=0 last=$((n - 1)) gateway=
+plant_host=$(hosts_of "$config" | head -n 1)
+if [ -n "$plant_host" ]; then
+  read -r _ first last <<<"$plant_host"
+  gateway=longwall-gateway.service
+fi
 install_common "$config"
 install -d /etc/systemd/system/longwall-face.target.wants
-install -m 0644 "$here"/longwall-plant.service "$here"/longwall-support@.service "$here"/longwall-face.target /etc/systemd/system/
+install -m 0644 "$here"/longwall-plant.service "$here"/longwall-support@.service "$here"/longwall-gateway.service "$here"/longwall-face.target /etc/systemd/system/
 ln -sf /etc/systemd/system/longwall-plant.service /etc/systemd/system/longwall-face.target.wants/
-for ((j = 0; j < n; j++)); do
+[ -z "$gateway" ] || ln -sf "/etc/systemd/system/$gateway" /etc/systemd/system/longwall-face.target.wants/
+for ((j = first; j <= last; j++)); do
   ln -sf /etc/systemd/system/longwall-support@.service "/etc/systemd/system/longwall-face.target.wants/longwall-support@$j.service"
 done
 systemctl daemon-reload
-echo "installed a face of $n supports: systemctl start longwall-face.target"
+if [ -n "$gateway" ]; then
+  echo "installed the plant's host of a face of $n supports (supports $first..=$last and the gateway here; install.sh --host NAME $config on the others): systemctl start longwall-face.target"
+else
+  echo "installed a face of $n supports: systemctl start longwall-face.target"
+fi

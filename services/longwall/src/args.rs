@@ -116,8 +116,8 @@ pub struct ScenarioFlags {
     /// Shorthand for --cooperation none.
     #[arg(long, conflicts_with = "cooperation")]
     pub no_cooperation: bool,
-    /// What a step may leave out (`economy.rest`) [default: the config's; hold on the
-    /// full-scale presets, off on the paper's]
+    /// What a step may leave out (`economy.rest`) [default: the config's; off in every
+    /// preset]
     #[arg(long, value_enum)]
     pub economy: Option<EconomyArg>,
     /// Passes of the shearer, cut in both directions, the shields advancing after each push

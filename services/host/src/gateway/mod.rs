@@ -152,6 +152,8 @@ impl Gateway {
         for sender in remotes.iter().flat_map(|r| &r.commands) {
             sender.connect_now()?;
         }
+        // `{run}` in the directory (the deploy unit's) becomes the run id, as in the plant's.
+        let out = runtime::args::with_run_id(&args.out, expect.run);
         let mut this = Self {
             silence: silence_limit(Duration::from_millis(config.runtime.liveness_ms)),
             config,
@@ -161,7 +163,7 @@ impl Gateway {
             measurements,
             remotes,
             stop,
-            out: args.out.clone(),
+            out,
             _session: session,
             _services: services,
         };
@@ -348,7 +350,10 @@ pub fn main(args: &GatewayArgs) -> Result<std::process::ExitCode> {
                 hosts: Vec::new(),
                 lost: Some(format!("{e:#}")),
             };
-            if std::fs::create_dir_all(&args.out).is_ok() {
+            // Before the run id is known a `{run}` directory has no name yet: the error then
+            // goes to the log only (the unit's journal).
+            let unnamed = args.out.to_string_lossy().contains("{run}");
+            if !unnamed && std::fs::create_dir_all(&args.out).is_ok() {
                 let _ = runtime::rundir::write_json(&args.out, "hosts.json", &record);
             }
             return Err(e);
