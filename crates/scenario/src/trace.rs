@@ -182,6 +182,42 @@ impl TraceRow {
     }
 }
 
+/// One column's value, as the trace holds it: for writers of other formats (the MCAP export).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TraceValue {
+    Real(f64),
+    Index(usize),
+    Flag(bool),
+}
+
+impl TraceRow {
+    /// Every column's name and value, in the trace's column order.
+    pub fn values(&self) -> impl Iterator<Item = (&'static str, TraceValue)> + '_ {
+        COLUMNS.iter().map(|c| {
+            let x = (c.get)(self);
+            let value = match c.kind {
+                Kind::Real => TraceValue::Real(x),
+                Kind::Index => TraceValue::Index(x as usize),
+                Kind::Flag => TraceValue::Flag(x != 0.0),
+            };
+            (c.name, value)
+        })
+    }
+
+    /// Every column's name and JSON Schema type (`number`, `integer`, `boolean`), in the
+    /// trace's column order: a real may also be null, for a NaN.
+    pub fn column_types() -> impl Iterator<Item = (&'static str, &'static str)> {
+        COLUMNS.iter().map(|c| {
+            let kind = match c.kind {
+                Kind::Real => "number",
+                Kind::Index => "integer",
+                Kind::Flag => "boolean",
+            };
+            (c.name, kind)
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -220,5 +256,31 @@ mod tests {
         let err = TraceRow::parse_trace(&bad).expect_err("not a number");
         assert!(err.to_string().contains("u_v"), "{err}");
         assert_eq!(TraceRow::parse_trace("t_s\n"), Err(TraceError::Header));
+    }
+
+    /// The named values are the columns of the header, in its order, with the row's values.
+    #[test]
+    fn values_follow_the_header() {
+        let row = TraceRow {
+            t_s: 2.5,
+            support: 3,
+            active: true,
+            yr_m: f64::NAN,
+            ..TraceRow::default()
+        };
+        let names: Vec<&str> = row.values().map(|(n, _)| n).collect();
+        assert_eq!(names.join(","), HEADER);
+        let types: Vec<&str> = TraceRow::column_types().map(|(n, _)| n).collect();
+        assert_eq!(types, names);
+        let value = |name: &str| {
+            row.values()
+                .find(|(n, _)| *n == name)
+                .map(|(_, v)| v)
+                .expect("a column")
+        };
+        assert_eq!(value("t_s"), TraceValue::Real(2.5));
+        assert_eq!(value("support"), TraceValue::Index(3));
+        assert_eq!(value("active"), TraceValue::Flag(true));
+        assert!(matches!(value("yr_m"), TraceValue::Real(x) if x.is_nan()));
     }
 }

@@ -43,6 +43,9 @@ pub enum Command {
         #[arg(required = true)]
         dirs: Vec<PathBuf>,
     },
+    /// Write a run directory as an MCAP file (JSON channels with their schemas, the config as
+    /// metadata) for Foxglove, Lichtblick or PlotJuggler.
+    Export(crate::tools::export::ExportArgs),
     /// Print a preset's complete config (TOML): a starting point for a config file.
     Preset {
         /// The preset's name.
@@ -78,6 +81,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Host(args) => crate::run::host(&args),
         Command::Bench(command) => crate::tools::bench::run(&command),
         Command::Report { dirs } => crate::tools::report::run(&dirs),
+        Command::Export(args) => crate::tools::export::run(&args),
         Command::Preset { name } => {
             let config = presets::by_name(&name).with_context(|| {
                 format!(

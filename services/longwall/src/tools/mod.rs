@@ -1,6 +1,7 @@
 //! The user's tools, linked only into `longwall` (never into the runtime binaries): the
-//! benchmarks and the report.
+//! benchmarks, the report and the export.
 
 pub mod bench;
+pub mod export;
 pub mod netns;
 pub mod report;

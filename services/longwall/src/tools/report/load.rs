@@ -5,16 +5,16 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use scenario::TraceRow;
 
-pub(super) struct Run {
-    pub(super) dir: PathBuf,
-    pub(super) summary: scenario::Summary,
+pub(crate) struct Run {
+    pub(crate) dir: PathBuf,
+    pub(crate) summary: scenario::Summary,
     /// rows[j] = support j's rows in time order.
-    pub(super) rows: Vec<Vec<TraceRow>>,
+    pub(crate) rows: Vec<Vec<TraceRow>>,
     /// The connectors' free angle from the run's config.toml, when the face has a pan chain.
-    pub(super) joint_limit_deg: Option<f64>,
+    pub(crate) joint_limit_deg: Option<f64>,
 }
 
-pub(super) fn load(dir: &Path) -> Result<Run> {
+pub(crate) fn load(dir: &Path) -> Result<Run> {
     let summary = runtime::rundir::read_summary(dir)?;
     let path = dir.join("trace.csv");
     let text = std::fs::read_to_string(&path)

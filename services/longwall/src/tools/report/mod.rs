@@ -8,7 +8,7 @@
 
 mod charts;
 mod face;
-mod load;
+pub(crate) mod load;
 mod page;
 mod passes;
 pub mod sweep;
