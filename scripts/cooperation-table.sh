@@ -3,12 +3,8 @@
 # with each scenario file, under every cooperation mode (NNOC). Fifteen 800 s runs of about 35 s
 # each, two at a time. Usage: scripts/cooperation-table.sh [path/to/longwall];
 # scripts/tables.py scripts/cooperation-table.sh writes it into the page, stamped.
-set -euo pipefail
-cd "$(dirname "$0")/.."
-bin=${1:-target/release/longwall}
-[[ -x $bin ]] || { echo "build first: cargo build --release (or pass the binary)" >&2; exit 1; }
-out=$(mktemp -d)
-trap 'rm -rf "$out"' EXIT
+source "$(dirname "$0")/common.sh"
+out=$scratch
 
 "$bin" sim --preset longwall --supports 40 --duration 800 --record-every 250 --print-config \
   > "$out/healthy.toml"

@@ -1,10 +1,9 @@
 #!/usr/bin/env bash
 # docs/results.md's simulated Table 2 and the cooperation comparison (sections table2 and
-# cooperation). Usage: scripts/tables.py scripts/face-tables.sh   (the face runs take about 10 s each)
-set -euo pipefail
-bin=${LONGWALL:-target/release/longwall}
-out=$(mktemp -d)
-trap 'rm -rf "$out"' EXIT
+# cooperation). Usage: scripts/face-tables.sh [path/to/longwall], or scripts/tables.py
+# scripts/face-tables.sh to write them into the page, stamped (the face runs take about 10 s each)
+source "$(dirname "$0")/common.sh"
+out=$scratch
 summary() { python3 - "$1" "$2" <<'PY'
 import json, sys
 s = json.load(open(sys.argv[1] + '/summary.json'))

@@ -6,11 +6,8 @@
 # Usage: scripts/latency-table.sh [path/to/longwall] [OUT]   (OUT: a fresh directory that
 # receives bench.json and bench.csv; a temporary one, removed after, when none is given);
 # scripts/tables.py scripts/latency-table.sh writes it into the page, stamped.
-set -euo pipefail
-cd "$(dirname "$0")/.."
-bin=${1:-target/release/longwall}
-if [[ $# -ge 2 ]]; then out=$2; else out=$(mktemp -d); trap 'rm -rf "$out"' EXIT; fi
-[[ -x $bin ]] || { echo "build first: cargo build --release (or pass the binary)" >&2; exit 1; }
+source "$(dirname "$0")/common.sh"
+out=${2:-$scratch}
 "$bin" bench latency --out "$out" >&2
 python3 - "$out/bench.json" <<'PY'
 import json, sys

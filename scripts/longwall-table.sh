@@ -4,12 +4,8 @@
 # The two 40-support runs side by side, then the full face: about 4 minutes on two cores.
 # Usage: scripts/longwall-table.sh [path/to/longwall]; scripts/tables.py
 # scripts/longwall-table.sh writes it into the page, stamped.
-set -euo pipefail
-cd "$(dirname "$0")/.."
-bin=${1:-target/release/longwall}
-[[ -x $bin ]] || { echo "build first: cargo build --release (or pass the binary)" >&2; exit 1; }
-out=$(mktemp -d)
-trap 'rm -rf "$out"' EXIT
+source "$(dirname "$0")/common.sh"
+out=$scratch
 "$bin" sim --preset longwall --supports 40 --quiet --out "$out/nnoc-40" >/dev/null &
 nnoc=$!
 "$bin" sim --preset longwall --supports 40 --controller pi --quiet --out "$out/pi-40" >/dev/null

@@ -1,10 +1,8 @@
 #!/usr/bin/env bash
 # docs/results.md's paper-sine noise × start table (24 runs of 40 s, seconds).
-# Usage: scripts/noise-table.sh; scripts/tables.py scripts/noise-table.sh writes it into the page, stamped.
-set -euo pipefail
-bin=${LONGWALL:-target/release/longwall}
-out=$(mktemp -d)
-trap 'rm -rf "$out"' EXIT
+# Usage: scripts/noise-table.sh [path/to/longwall]; scripts/tables.py scripts/noise-table.sh writes it into the page, stamped.
+source "$(dirname "$0")/common.sh"
+out=$scratch
 echo "| σ (µm) | start | PI Ae / Me / Se | NNOC paper Ae / Me / Se | NNOC robust Ae / Me / Se | robust at limit |"
 echo "|---|---|---|---|---|---|"
 for sigma in 0 1 10 30; do

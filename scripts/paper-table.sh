@@ -5,12 +5,8 @@
 # crates/scenario/src/presets/published.rs), then the observer's errors (section observer).
 # Three runs, seconds. Usage: scripts/paper-table.sh [path/to/longwall];
 # scripts/tables.py scripts/paper-table.sh writes them into the page, stamped.
-set -euo pipefail
-cd "$(dirname "$0")/.."
-bin=${1:-target/release/longwall}
-[[ -x $bin ]] || { echo "build first: cargo build --release (or pass the binary)" >&2; exit 1; }
-out=$(mktemp -d)
-trap 'rm -rf "$out"' EXIT
+source "$(dirname "$0")/common.sh"
+out=$scratch
 "$bin" sim --preset paper-sine --controller pi --quiet --out "$out/pi" >/dev/null
 "$bin" sim --preset paper-sine --tuning paper --quiet --out "$out/paper" >/dev/null
 "$bin" sim --preset paper-sine --tuning robust --quiet --out "$out/robust" >/dev/null

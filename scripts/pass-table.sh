@@ -6,12 +6,8 @@
 # of any support's position at a recorded tick).
 # Usage: scripts/pass-table.sh [path/to/longwall]; scripts/tables.py scripts/pass-table.sh
 # writes it into the page, stamped.
-set -euo pipefail
-cd "$(dirname "$0")/.."
-bin=${1:-target/release/longwall}
-[[ -x $bin ]] || { echo "build first: cargo build --release (or pass the binary)" >&2; exit 1; }
-out=$(mktemp -d)
-trap 'rm -rf "$out"' EXIT
+source "$(dirname "$0")/common.sh"
+out=$scratch
 "$bin" bench pass --supports 40 --out "$out/40" >&2
 "$bin" bench pass --out "$out/150" >&2
 python3 - "$out" <<'PY'

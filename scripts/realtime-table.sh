@@ -5,13 +5,9 @@
 # latency (measurement published → every command in) and the command's age at use.
 # Usage: scripts/realtime-table.sh [path/to/longwall] [RUNS]   (RUNS: 3);
 # scripts/tables.py scripts/realtime-table.sh writes it into the page, stamped.
-set -euo pipefail
-cd "$(dirname "$0")/.."
-bin=${1:-target/release/longwall}
+source "$(dirname "$0")/common.sh"
 runs=${2:-3}
-[[ -x $bin ]] || { echo "build first: cargo build --release (or pass the binary)" >&2; exit 1; }
-out=$(mktemp -d)
-trap 'rm -rf "$out"' EXIT
+out=$scratch
 for r in $(seq 1 "$runs"); do
   "$bin" bench realtime --supports 50 --rate 1000 --seconds 10 --out "$out/$r" >&2
 done

@@ -4,12 +4,8 @@
 # to Table 2; then each non-ideality switched on alone. Thirty 9 s runs, a few seconds in all.
 # Usage: scripts/rig-hw-table.sh [path/to/longwall]; scripts/tables.py scripts/rig-hw-table.sh
 # writes them into the page, stamped.
-set -euo pipefail
-cd "$(dirname "$0")/.."
-bin=${1:-target/release/longwall}
-[[ -x $bin ]] || { echo "build first: cargo build --release (or pass the binary)" >&2; exit 1; }
-out=$(mktemp -d)
-trap 'rm -rf "$out"' EXIT
+source "$(dirname "$0")/common.sh"
+out=$scratch
 "$bin" preset paper-rig-hw > "$out/hw.toml"
 
 python3 - "$bin" "$out" <<'PY'

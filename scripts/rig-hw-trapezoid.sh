@@ -5,12 +5,8 @@
 # each profile. Twelve 9 s runs, a few seconds in all.
 # Usage: scripts/rig-hw-trapezoid.sh [path/to/longwall]; scripts/tables.py
 # scripts/rig-hw-trapezoid.sh writes them into the page, stamped.
-set -euo pipefail
-cd "$(dirname "$0")/.."
-bin=${1:-target/release/longwall}
-[[ -x $bin ]] || { echo "build first: cargo build --release -p longwall --bin longwall (or pass the binary)" >&2; exit 1; }
-out=$(mktemp -d)
-trap 'rm -rf "$out"' EXIT
+source "$(dirname "$0")/common.sh"
+out=$scratch
 "$bin" preset paper-rig-hw > "$out/hw.toml"
 
 python3 - "$bin" "$out" <<'PY'

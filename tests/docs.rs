@@ -38,6 +38,15 @@ struct Broken {
     why: &'static str,
 }
 
+/// The broken references one per line, for an assertion's message.
+fn listing(broken: &[Broken]) -> String {
+    broken
+        .iter()
+        .map(|b| format!("{}: `{}`: {}", b.file, b.cited, b.why))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
 /// What the tree has: the config keys a probe accepts, the summary's keys, the commands.
 struct Tree {
     presets: Vec<toml::Table>,
@@ -341,11 +350,7 @@ fn every_path_key_and_command_the_docs_cite_exists() {
         broken.is_empty(),
         "{} broken references:\n{}",
         broken.len(),
-        broken
-            .iter()
-            .map(|b| format!("{}: `{}`: {}", b.file, b.cited, b.why))
-            .collect::<Vec<_>>()
-            .join("\n")
+        listing(&broken)
     );
 }
 
@@ -444,11 +449,7 @@ fn every_table_of_figures_is_written_and_stamped_by_a_script() {
         broken.is_empty(),
         "{} tables not written by a script (scripts/tables.py SCRIPT writes them):\n{}",
         broken.len(),
-        broken
-            .iter()
-            .map(|b| format!("{}: `{}`: {}", b.file, b.cited, b.why))
-            .collect::<Vec<_>>()
-            .join("\n")
+        listing(&broken)
     );
 }
 
