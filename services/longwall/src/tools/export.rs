@@ -18,7 +18,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use clap::Args;
 use mcap::records::{MessageHeader, Metadata};
 use scenario::TraceRow;
@@ -31,7 +31,7 @@ use super::report::load::{Run, load};
 pub struct ExportArgs {
     /// The run directory (its summary.json, trace.csv and config.toml).
     pub dir: PathBuf,
-    /// Write an MCAP file (the one format there is).
+    /// Write an MCAP file (the one format there is; clap refuses the command without it).
     #[arg(long, required = true)]
     pub mcap: bool,
     /// The file to write [default: DIR/run.mcap].
@@ -40,9 +40,6 @@ pub struct ExportArgs {
 }
 
 pub fn run(args: &ExportArgs) -> Result<ExitCode> {
-    if !args.mcap {
-        bail!("say which format: --mcap");
-    }
     let started = Instant::now();
     let run = load(&args.dir)?;
     let config = std::fs::read_to_string(args.dir.join("config.toml"))
@@ -63,6 +60,15 @@ pub fn run(args: &ExportArgs) -> Result<ExitCode> {
         started.elapsed().as_secs_f64()
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// Add a channel's JSON Schema, named `title`, to the file: its id.
+fn add_schema<W: std::io::Write + std::io::Seek>(
+    mcap: &mut mcap::Writer<W>,
+    title: &str,
+    properties: &[(&str, Value)],
+) -> Result<u16> {
+    Ok(mcap.add_schema(title, "jsonschema", &schema(title, properties))?)
 }
 
 /// A channel's JSON Schema: an object of these properties, each of one JSON type (a number may
@@ -183,39 +189,29 @@ fn write<W: std::io::Write + std::io::Seek>(run: &Run, config: &str, w: W) -> Re
     let columns: Vec<(&str, Value)> = TraceRow::column_types()
         .map(|(name, kind)| (name, of_type(kind)))
         .collect();
-    let support_schema = mcap.add_schema(
-        "longwall.SupportSample",
-        "jsonschema",
-        &schema("longwall.SupportSample", &columns),
-    )?;
-    let face_schema = mcap.add_schema(
+    let support_schema = add_schema(&mut mcap, "longwall.SupportSample", &columns)?;
+    let face_schema = add_schema(
+        &mut mcap,
         "longwall.FaceSample",
-        "jsonschema",
-        &schema(
-            "longwall.FaceSample",
-            &[
-                ("t_s", json!({"type": "number"})),
-                ("y_mm", numbers()),
-                ("theta_deg", numbers()),
-                ("fc_kn", numbers()),
-                ("largest_theta_deg", of_type("number")),
-                ("largest_fc_kn", of_type("number")),
-                ("pushing", json!({"type": "integer"})),
-            ],
-        ),
+        &[
+            ("t_s", json!({"type": "number"})),
+            ("y_mm", numbers()),
+            ("theta_deg", numbers()),
+            ("fc_kn", numbers()),
+            ("largest_theta_deg", of_type("number")),
+            ("largest_fc_kn", of_type("number")),
+            ("pushing", json!({"type": "integer"})),
+        ],
     )?;
-    let fault_schema = mcap.add_schema(
+    let fault_schema = add_schema(
+        &mut mcap,
         "longwall.FaultEvent",
-        "jsonschema",
-        &schema(
-            "longwall.FaultEvent",
-            &[
-                ("kind", json!({"type": "string"})),
-                ("support", json!({"type": "integer"})),
-                ("t_s", json!({"type": "number"})),
-                ("detail", json!({"type": "string"})),
-            ],
-        ),
+        &[
+            ("kind", json!({"type": "string"})),
+            ("support", json!({"type": "integer"})),
+            ("t_s", json!({"type": "number"})),
+            ("detail", json!({"type": "string"})),
+        ],
     )?;
     let none = BTreeMap::new();
     let mut count = 0u64;
