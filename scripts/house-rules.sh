@@ -19,7 +19,7 @@ if [ -n "$long" ]; then
 fi
 echo "no source file over 450 lines"
 
-tools=$(cargo tree -p runtime -e normal --prefix none 2>/dev/null | grep -E '^(plotters|indicatif|hdrhistogram) ' | sort -u || true)
+tools=$(cargo tree -p runtime -e normal --prefix none 2>/dev/null | grep -E '^(plotters|indicatif|hdrhistogram|ratatui|mcap) ' | sort -u || true)
 if [ -n "$tools" ]; then
   echo "the runtime links tool crates: $tools"; exit 1
 fi

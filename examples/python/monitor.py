@@ -77,7 +77,8 @@ class Command(ctypes.Structure):
 
 
 class FaceDescription(ctypes.Structure):
-    """`longwall::FaceDescription.v1`: what the face is (48 bytes), published once by the plant."""
+    """`longwall::FaceDescription.v2`: what the face is, with its conveyor (88 bytes; NaN where
+    the face has no pan chain, no rating or no drag share), published once by the plant."""
 
     _fields_ = [
         ("protocol", ctypes.c_uint32),
@@ -88,14 +89,19 @@ class FaceDescription(ctypes.Structure):
         ("ticks", ctypes.c_uint64),
         ("plant_pid", ctypes.c_uint32),
         ("reserved", ctypes.c_uint32),
+        ("pan_length_m", ctypes.c_double),
+        ("free_angle_rad", ctypes.c_double),
+        ("stop_stiffness_n_m_per_rad", ctypes.c_double),
+        ("rated_connector_load_n", ctypes.c_double),
+        ("drag_limit_n", ctypes.c_double),
     ]
 
     @staticmethod
     def type_name() -> str:
-        return "longwall::FaceDescription.v1"
+        return "longwall::FaceDescription.v2"
 
 
-assert ctypes.sizeof(FaceDescription) == 48
+assert ctypes.sizeof(FaceDescription) == 88
 assert ctypes.sizeof(Header) == 40 and ctypes.sizeof(Command) == 136 and ctypes.alignment(Command) == 8
 
 

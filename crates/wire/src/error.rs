@@ -24,6 +24,10 @@ pub enum WireError {
         "service `{service}` exists with limits that are not this face's: another process created it first (a monitor must open a face's services, never open_or_create them); stop it and start the face again ({detail})"
     )]
     Incompatible { service: String, detail: String },
+    #[error(
+        "no face `{0}` is running here (no plant has created its services; `longwall run --face NAME` names a face)"
+    )]
+    NoSuchFace(String),
     #[error("lockstep block {path}: {detail}")]
     Sync { path: String, detail: String },
     #[error("message refused: {0}")]

@@ -32,9 +32,9 @@ pub mod sync;
 
 pub use error::WireError;
 pub use messages::{
-    Command, CommandStatus, DecodedCommand, Estimate, Expect, FaceDescription, Header, Measurement,
-    PROTOCOL_VERSION, Planning, Rejected,
+    ChainDescription, Command, CommandStatus, DecodedCommand, Estimate, Expect, FaceDescription,
+    Header, Measurement, PROTOCOL_VERSION, Planning, Rejected,
 };
 pub use ports::{CommandReceiver, CommandSender, MeasurementReceiver, MeasurementSender, Reading};
-pub use services::{FaceName, FaceServices};
+pub use services::{FaceMonitor, FaceName, FaceServices};
 pub use sync::LockstepBlock;

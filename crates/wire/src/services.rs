@@ -136,17 +136,8 @@ impl FaceServices {
     /// without iceoryx2's own signal handler (the processes install theirs and decide how to
     /// stop).
     pub fn join(face: &FaceName, role: &str, max_supports: usize) -> Result<Self, WireError> {
-        let name = face.node_name(role);
-        let node_name = NodeName::new(&name).map_err(ice("node name", &name))?;
-        let config = face.iceoryx_config()?;
-        let node = NodeBuilder::new()
-            .config(&config)
-            .name(&node_name)
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
-            .map_err(ice("node creation", &name))?;
         Ok(Self {
-            node,
+            node: face_node(face, role)?,
             face: face.clone(),
             max_supports,
         })
@@ -267,6 +258,89 @@ impl FaceServices {
             .create()
             .map_err(ice("publisher", &name))?;
         Ok(Sender::new(publisher, name))
+    }
+}
+
+/// An iceoryx2 node named for the face and the role, without iceoryx2's own signal handler.
+fn face_node(face: &FaceName, role: &str) -> Result<Node<ipc::Service>, WireError> {
+    let name = face.node_name(role);
+    let node_name = NodeName::new(&name).map_err(ice("node name", &name))?;
+    let config = face.iceoryx_config()?;
+    NodeBuilder::new()
+        .config(&config)
+        .name(&node_name)
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .map_err(ice("node creation", &name))
+}
+
+/// A monitor on a running face (`longwall watch`): it *opens* the face's description and its
+/// measurement slices, never creates them, so it takes one of the [`MONITOR_SLOTS`] and cannot
+/// fix the face's limits. Both services overflow safely: a monitor that reads late loses
+/// slices, and the plant never waits for it.
+#[derive(Debug)]
+pub struct FaceMonitor {
+    description: Receiver<FaceDescription>,
+    measurements: MeasurementReceiver,
+    // Dropped last: the ports above belong to it.
+    _node: Node<ipc::Service>,
+}
+
+impl FaceMonitor {
+    /// Open `face`'s services as `role`; [`WireError::NoSuchFace`] when no plant of that name
+    /// has created them.
+    pub fn open(face: &FaceName, role: &str) -> Result<Self, WireError> {
+        let node = face_node(face, role)?;
+        let missing = |service: &str| {
+            let face = face.as_str().to_owned();
+            let service = service.to_owned();
+            move |e: iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError| {
+                if e == iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError::DoesNotExist {
+                    WireError::NoSuchFace(face)
+                } else {
+                    opening_failed(&service, e)
+                }
+            }
+        };
+        let name = face.description();
+        let subscriber = node
+            .service_builder(&service_name(&name)?)
+            .publish_subscribe::<FaceDescription>()
+            .open()
+            .map_err(missing(&name))?
+            .subscriber_builder()
+            .create()
+            .map_err(ice("subscriber", &name))?;
+        let description = Receiver::new(subscriber, name);
+        let name = face.measurements();
+        let subscriber = node
+            .service_builder(&service_name(&name)?)
+            .publish_subscribe::<[Measurement]>()
+            .open()
+            .map_err(missing(&name))?
+            .subscriber_builder()
+            .create()
+            .map_err(ice("measurement subscriber", &name))?;
+        let measurements = MeasurementReceiver::new(subscriber, name);
+        Ok(Self {
+            description,
+            measurements,
+            _node: node,
+        })
+    }
+
+    /// The face's description (kept by the service for late subscribers), once it came.
+    pub fn description(&self) -> Result<Option<FaceDescription>, WireError> {
+        let mut newest = None;
+        while let Some(d) = self.description.receive()? {
+            newest = Some(d);
+        }
+        Ok(newest)
+    }
+
+    /// The newest measurement slice since the last call, if any came.
+    pub fn latest_slice(&self) -> Result<Option<Vec<Measurement>>, WireError> {
+        self.measurements.latest_slice()
     }
 }
 

@@ -46,6 +46,10 @@ pub enum Command {
     /// Write a run directory as an MCAP file (JSON channels with their schemas, the config as
     /// metadata) for Foxglove, Lichtblick or PlotJuggler.
     Export(crate::tools::export::ExportArgs),
+    /// A live view of a running face on the terminal: each support's reading against its
+    /// plan, its bend against the free angle, the load on its node, its status, and the
+    /// recent faults (it attaches as a monitor; the face never waits for it).
+    Watch(crate::tools::watch::WatchArgs),
     /// Print a preset's complete config (TOML): a starting point for a config file.
     Preset {
         /// The preset's name.
@@ -82,6 +86,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Bench(command) => crate::tools::bench::run(&command),
         Command::Report { dirs } => crate::tools::report::run(&dirs),
         Command::Export(args) => crate::tools::export::run(&args),
+        Command::Watch(args) => crate::tools::watch::run(&args),
         Command::Preset { name } => {
             let config = presets::by_name(&name).with_context(|| {
                 format!(

@@ -5,7 +5,7 @@ use iceoryx2::prelude::ZeroCopySend;
 use serde::{Deserialize, Serialize};
 
 /// Version of the protocol as a whole; every message carries it.
-pub const PROTOCOL_VERSION: u32 = 8;
+pub const PROTOCOL_VERSION: u32 = 9;
 
 /// What every message starts with: who sent it, for which run, for which tick.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize)]
@@ -171,9 +171,11 @@ pub const ESTIMATE_LOWERED: u32 = 512;
 /// (`control::GovernorReport::out_of_service`).
 pub const ESTIMATE_OUT_OF_SERVICE: u32 = 1024;
 
-/// Plant → monitors, once at start and kept for late subscribers: what the face is.
+/// Plant → monitors, once at start and kept for late subscribers: what the face is, with its
+/// conveyor, so that a monitor can weigh bends against the free angle and forces against the
+/// rating without the run's config (protocol 9; v1 had no conveyor).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("longwall::FaceDescription.v1")]
+#[type_name("longwall::FaceDescription.v2")]
 #[repr(C)]
 pub struct FaceDescription {
     pub protocol: u32,
@@ -187,9 +189,31 @@ pub struct FaceDescription {
     /// pid of the plant.
     pub plant_pid: u32,
     pub reserved: u32,
+    /// The conveyor's pan length L, m (NaN: a face without a pan chain).
+    pub pan_length_m: f64,
+    /// A connector's free angle, rad (NaN: no pan chain).
+    pub free_angle_rad: f64,
+    /// A connector's rotational stiffness on its stop, N·m/rad (NaN: no pan chain).
+    pub stop_stiffness_n_m_per_rad: f64,
+    /// The connectors' rated load, N (NaN: none configured).
+    pub rated_connector_load_n: f64,
+    /// The load the governor's neighbours may put on a node to drag a stalled pan, N (the
+    /// rating times `conveyor.drag_share_of_rating`; NaN: no drag).
+    pub drag_limit_n: f64,
+}
+
+/// The conveyor as a monitor needs it ([`FaceDescription::with_chain`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChainDescription {
+    pub pan_length_m: f64,
+    pub free_angle_rad: f64,
+    pub stop_stiffness_n_m_per_rad: f64,
+    pub rated_connector_load_n: Option<f64>,
+    pub drag_limit_n: Option<f64>,
 }
 
 impl FaceDescription {
+    /// A face without a pan chain (its conveyor fields NaN).
     pub fn new(supports: usize, fingerprint: u64, run: u64, dt_control_s: f64, ticks: u64) -> Self {
         Self {
             protocol: PROTOCOL_VERSION,
@@ -200,12 +224,41 @@ impl FaceDescription {
             ticks,
             plant_pid: std::process::id(),
             reserved: 0,
+            pan_length_m: f64::NAN,
+            free_angle_rad: f64::NAN,
+            stop_stiffness_n_m_per_rad: f64::NAN,
+            rated_connector_load_n: f64::NAN,
+            drag_limit_n: f64::NAN,
         }
+    }
+
+    /// The same face with its conveyor.
+    pub fn with_chain(self, chain: ChainDescription) -> Self {
+        Self {
+            pan_length_m: chain.pan_length_m,
+            free_angle_rad: chain.free_angle_rad,
+            stop_stiffness_n_m_per_rad: chain.stop_stiffness_n_m_per_rad,
+            rated_connector_load_n: chain.rated_connector_load_n.unwrap_or(f64::NAN),
+            drag_limit_n: chain.drag_limit_n.unwrap_or(f64::NAN),
+            ..self
+        }
+    }
+
+    /// The conveyor, if the face has a pan chain.
+    pub fn chain(&self) -> Option<ChainDescription> {
+        let finite = |x: f64| x.is_finite().then_some(x);
+        Some(ChainDescription {
+            pan_length_m: finite(self.pan_length_m)?,
+            free_angle_rad: finite(self.free_angle_rad)?,
+            stop_stiffness_n_m_per_rad: finite(self.stop_stiffness_n_m_per_rad)?,
+            rated_connector_load_n: finite(self.rated_connector_load_n),
+            drag_limit_n: finite(self.drag_limit_n),
+        })
     }
 }
 
 const _: () = {
-    assert!(core::mem::size_of::<FaceDescription>() == 48);
+    assert!(core::mem::size_of::<FaceDescription>() == 88);
     assert!(core::mem::size_of::<Header>() == 40);
     assert!(core::mem::size_of::<Measurement>() == 200);
     assert!(core::mem::align_of::<Measurement>() == 8);

@@ -25,7 +25,7 @@ use engine::Engine;
 use scenario::ValidConfig;
 use scenario::summary::{Runtime, TickPercentiles};
 use sha2::{Digest, Sha256};
-use wire::{Expect, FaceDescription, FaceName, FaceServices};
+use wire::{ChainDescription, Expect, FaceDescription, FaceName, FaceServices};
 
 use crate::args::FaceProcess;
 use crate::progress::Silent;
@@ -131,13 +131,7 @@ impl Plant {
             0..=n - 1,
         )?;
         let description = hosted.services.description_sender()?;
-        description.send(FaceDescription::new(
-            n,
-            config.fingerprint(),
-            run,
-            config.timing.dt_control_s,
-            config.ticks(),
-        ))?;
+        description.send(describe_face(&config, run))?;
         tracing::info!(face = face.as_str(), supports = n, fingerprint = %config.fingerprint_hex(), run = %format!("{run:016x}"), "plant up; waiting for supports");
         let deadline = started + Duration::from_secs(args.process.startup_timeout_s);
         let timeout_s = args.process.startup_timeout_s;
@@ -346,4 +340,28 @@ pub fn main(args: PlantArgs) -> Result<ExitCode> {
     let mut plant = Plant::start(args)?;
     let outcome = plant.run()?;
     Ok(plant.finish(&outcome))
+}
+
+/// What monitors learn of the face: its size, run and period, and its conveyor if it has one.
+fn describe_face(config: &ValidConfig, run: u64) -> FaceDescription {
+    let face = FaceDescription::new(
+        config.face.supports,
+        config.fingerprint(),
+        run,
+        config.timing.dt_control_s,
+        config.ticks(),
+    );
+    match config.conveyor {
+        Some(chain) => face.with_chain(ChainDescription {
+            pan_length_m: chain.pan_length_m,
+            free_angle_rad: chain.joint_limit_rad(),
+            stop_stiffness_n_m_per_rad: chain.stop_stiffness_n_m_per_rad,
+            rated_connector_load_n: chain.rated_connector_load_n,
+            drag_limit_n: chain
+                .rated_connector_load_n
+                .zip(chain.drag_share_of_rating)
+                .map(|(rated, share)| rated * share),
+        }),
+        None => face,
+    }
 }
