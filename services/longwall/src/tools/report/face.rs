@@ -1,6 +1,6 @@
 //! The report's face sections: support × time heatmaps of one run (position error, gap
 //! deviation, joint angle, coupling force), and several runs' joint angles and coupling forces
-//! side by side on one colour scale with their face metrics in one table.
+//! side by side on one colour scale (their face metrics are the story's table, first).
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -118,24 +118,7 @@ pub(super) fn compare(page: &mut Page, runs: &[Run], out: &Path) -> Result<()> {
     if faces.len() < 2 {
         return Ok(());
     }
-    page.html.push_str(
-        "<h2>Faces compared</h2><table><tr><th>run</th><th>at a stop (s)</th><th>largest θ (°)</th><th>largest force (kN)</th><th>pass (s)</th><th>straightness final (mm)</th></tr>\n",
-    );
-    for (_, r) in &faces {
-        let f = &r.summary.face;
-        let _ = writeln!(
-            page.html,
-            "<tr><td style=\"text-align:left\">{}</td><td>{:.1}</td><td>{:.3}</td><td>{:.1}</td><td>{}</td><td>{:.3}</td></tr>",
-            escape(&label(r)),
-            f.joint_stop_s,
-            f.max_joint_angle_deg,
-            f.max_coupling_force_n / 1e3,
-            f.pass_time_s
-                .map_or_else(|| "not completed".to_owned(), |p| format!("{p:.1}")),
-            f.straightness_final_mm
-        );
-    }
-    page.html.push_str("</table>\n");
+    page.html.push_str("<h2>Faces compared</h2>\n");
     let quantities: [(&str, &str, &str, CellOf); 2] = [
         ("angle", "|joint angle θ|", "°", joint_angle),
         ("force", "|coupling force|", "N", coupling_force),

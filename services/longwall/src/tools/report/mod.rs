@@ -1,16 +1,18 @@
 //! `longwall report DIR [DIR...]`: a self-contained `report.html` and its SVG plots, written
-//! into the (first) run directory: the Table-2 style error table, tracking and error plots,
-//! the observer's estimates against the truth, for faces support × time heatmaps (module
-//! `face`), and the faults timeline. With several directories: one table, the errors overlaid,
-//! and the faces' joint angles and coupling forces side by side on one scale. A sweep's
-//! directory (one with sweep.csv) gets the sweep's report instead (module `sweep`). No scripts,
-//! no network.
+//! into the (first) run directory. It tells the story first (module `story`): every run's
+//! face-level figures side by side, what happened in words, the face line at chosen times.
+//! Then the details: tracking, error and observer plots of the supports where something
+//! happened, the errors of several runs overlaid, the faces' joint angles and coupling forces
+//! as support × time heatmaps (module `face`), the per-support errors summarised with the
+//! full table folded, and the faults timeline. A sweep's directory (one with sweep.csv) gets
+//! the sweep's report instead (module `sweep`). No scripts, no network.
 
 mod charts;
 mod face;
 pub(crate) mod load;
 mod page;
 mod passes;
+mod story;
 pub mod sweep;
 
 use std::fmt::Write as _;
@@ -24,45 +26,16 @@ pub use charts::{Series, chart};
 use load::{Run, load};
 use page::{Page, escape, label};
 
-fn shown_supports(n: usize) -> Vec<usize> {
-    if n <= 6 {
-        (0..n).collect()
-    } else {
-        vec![0, n / 4, n / 2, 3 * n / 4, n - 1]
-    }
-}
-
-fn table(runs: &[Run]) -> String {
-    let mut html = String::from(
-        "<table><tr><th>run</th><th>controller</th><th>support</th><th>Ae mm</th><th>Me mm</th><th>Se mm</th></tr>\n",
-    );
-    for r in runs {
-        for t in &r.summary.tracking {
-            let _ = writeln!(
-                html,
-                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.4}</td><td>{:.4}</td><td>{:.4}</td></tr>",
-                escape(&r.dir.display().to_string()),
-                escape(&r.summary.controller),
-                t.support,
-                t.ae_mm,
-                t.me_mm,
-                t.se_mm
-            );
-        }
-    }
-    html.push_str("</table>\n");
-    html
-}
-
-/// Runs compared: support 0's |error| on a log scale, so a 0.004 mm controller reads next to a
-/// 1.6 mm one.
-fn compare(page: &mut Page, runs: &[Run], out: &std::path::Path) -> Result<()> {
+/// Runs compared: support `j`'s |error| on a log scale, so a 0.004 mm controller reads next to
+/// a 1.6 mm one.
+fn compare(page: &mut Page, runs: &[Run], j: usize, out: &std::path::Path) -> Result<()> {
     let series: Vec<Series> = runs
         .iter()
+        .filter(|r| j < r.rows.len())
         .map(|r| {
             (
                 label(r),
-                r.rows[0]
+                r.rows[j]
                     .iter()
                     .map(|x| (x.t_s, (x.y_m - x.yd_m) * 1e3))
                     .collect(),
@@ -71,19 +44,24 @@ fn compare(page: &mut Page, runs: &[Run], out: &std::path::Path) -> Result<()> {
         .collect();
     line_chart(
         &out.join("compare_error.svg"),
-        "support 0: |y − y_d| of every run (log scale)",
+        &format!("support {j}: |y − y_d| of every run (log scale)"),
         "mm",
         &series,
         Scale::Log { floor: 1e-4 },
     )?;
-    page.plot("support 0's error, every run", "compare_error.svg");
+    page.plot(
+        format!("support {j}'s error, every run"),
+        "compare_error.svg",
+    );
     page.section("Runs compared");
     Ok(())
 }
 
-/// The first run's tracking, error and observer plots.
+/// The first run's tracking, error and observer plots, of the supports where something
+/// happened.
 fn tracking(page: &mut Page, run: &Run, out: &std::path::Path) -> Result<()> {
-    let shown = shown_supports(run.rows.len());
+    let focus = story::focus(run);
+    let shown = &focus.supports;
     let track: Vec<Series> = shown
         .iter()
         .flat_map(|&j| {
@@ -130,7 +108,8 @@ fn tracking(page: &mut Page, run: &Run, out: &std::path::Path) -> Result<()> {
     )?;
     page.plot("Tracking error", "error.svg");
     if run.summary.estimation.is_some() {
-        let r0 = &run.rows[0];
+        let main = focus.main;
+        let r0 = &run.rows[main];
         let pair = |truth: fn(&scenario::TraceRow) -> f64,
                     estimate: fn(&scenario::TraceRow) -> f64| {
             vec![
@@ -146,30 +125,45 @@ fn tracking(page: &mut Page, run: &Run, out: &std::path::Path) -> Result<()> {
         };
         line_chart(
             &out.join("velocity.svg"),
-            "support 0: velocity, true and ẑ2",
+            &format!("support {main}: velocity, true and ẑ2"),
             "m/s",
             &pair(|x| x.v_mps, |x| x.z[1]),
             Scale::Robust,
         )?;
         line_chart(
             &out.join("acceleration.svg"),
-            "support 0: acceleration, true and ẑ3",
+            &format!("support {main}: acceleration, true and ẑ3"),
             "m/s²",
             &pair(|x| x.a_mps2, |x| x.z[2]),
             Scale::Robust,
         )?;
         line_chart(
             &out.join("phi.svg"),
-            "support 0: lumped disturbance Φ (true) and Φ̂ (estimate)",
+            &format!("support {main}: lumped disturbance Φ (true) and Φ̂ (estimate)"),
             "m/s³",
             &pair(|x| x.phi, |x| x.phi_hat),
             Scale::Robust,
         )?;
-        page.plot("Observer: velocity", "velocity.svg");
-        page.plot("Observer: acceleration", "acceleration.svg");
-        page.plot("NNDO: Φ", "phi.svg");
+        page.plot(
+            format!("Observer: velocity of support {main}"),
+            "velocity.svg",
+        );
+        page.plot(
+            format!("Observer: acceleration of support {main}"),
+            "acceleration.svg",
+        );
+        page.plot(format!("NNDO: Φ of support {main}"), "phi.svg");
     }
-    page.section(&format!("Plots of run {}", label(run)));
+    page.section(&format!(
+        "Plots of run {}: support {} ({})",
+        label(run),
+        shown
+            .iter()
+            .map(usize::to_string)
+            .collect::<Vec<_>>()
+            .join(", "),
+        focus.why
+    ));
     Ok(())
 }
 
@@ -269,20 +263,21 @@ pub fn run(dirs: &[PathBuf]) -> Result<ExitCode> {
         s.config_fingerprint,
         &s.trace_sha256[..16.min(s.trace_sha256.len())]
     );
+    story::glance(&mut page, &runs);
+    story::happened(&mut page, &runs);
     passes::section(&mut page, &runs, out)?;
-    page.html
-        .push_str("<h2>Tracking errors (Eqs. 29–31)</h2>\n");
-    page.html.push_str(&table(&runs));
-    if runs.len() > 1 {
-        compare(&mut page, &runs, out)?;
+    for (i, r) in runs.iter().enumerate() {
+        story::face_line(&mut page, r, i, out)?;
     }
     tracking(&mut page, first, out)?;
     if runs.len() > 1 {
+        compare(&mut page, &runs, story::focus(first).main, out)?;
         face::compare(&mut page, &runs, out)?;
     }
     for (i, r) in runs.iter().enumerate().filter(|(_, r)| r.rows.len() > 1) {
         face::along(&mut page, r, i, out)?;
     }
+    story::per_support(&mut page, &runs);
     faults(&mut page, first);
     page.html.push_str("</body></html>\n");
     runtime::rundir::write_text(out, "report.html", &page.html)?;
