@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # docs/performance.md's economy table: `longwall bench pass`, one pass of the `longwall` preset
-# with `--economy hold` and then without it, in the same run, on 40 supports (about 2 minutes)
-# and on the full 150 (about 12 minutes): the wall time of each, their ratio, and what the
-# economy changes in the pass (pass time, final straightness, mean Ae, the largest difference
-# of any support's position at a recorded tick).
+# with `--economy hold,coarse` and then without any, in the same run, on 40 supports (about 2
+# minutes) and on the full 150 (about 8 minutes): the wall time of each, their ratio, and what
+# the economies change in the pass (pass time, final straightness, mean Ae, the largest
+# difference of any support's position at a recorded tick).
 # Usage: scripts/pass-table.sh [path/to/longwall]; scripts/tables.py scripts/pass-table.sh
 # writes it into the page, stamped.
 source "$(dirname "$0")/common.sh"
@@ -13,13 +13,13 @@ out=$scratch
 python3 - "$out" <<'PY'
 import json, os, sys
 out = sys.argv[1]
-print('| supports | economy | wall s | µs per support-tick | pass s | final straightness mm | mean Ae mm | largest connector force kN | hold / off | largest position difference mm |')
+print('| supports | economy | wall s | µs per support-tick | pass s | final straightness mm | mean Ae mm | largest connector force kN | on / off | largest position difference mm |')
 print('|---|---|---|---|---|---|---|---|---|---|')
 for n in ('40', '150'):
     r = json.load(open(os.path.join(out, n, 'bench.json')))['results']
     for c in r['cases']:
         passed = 'never' if c['pass_time_s'] is None else '%.1f' % c['pass_time_s']
-        first = c['economy'] == 'hold'
+        first = c['economy'] != 'off'
         print('| %s | %s | %.1f | %.3f | %s | %.3f | %.4f | %.1f | %s | %s |' % (
             n, c['economy'], c['wall_s'], c['support_tick_us'], passed,
             c['straightness_final_mm'], c['mean_ae_mm'], c['max_connector_force_kn'],

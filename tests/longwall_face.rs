@@ -49,13 +49,14 @@ fn a_longwall_face_of_40_run_equals_sim_over_five_pushes() {
 }
 
 #[test]
-fn a_longwall_face_of_40_with_its_rams_at_rest_held_run_equals_sim() {
-    // The economy: rams at rest held by the plant, idle supports asleep in their own processes,
-    // both decided from what `sim` decides them from.
+fn a_longwall_face_of_40_with_its_economies_on_run_equals_sim() {
+    // The economies: rams at rest held by the plant, idle supports asleep in their own
+    // processes, both decided from what `sim` decides them from; and the plant's coarse step.
     let sim = assert_run_equals_sim(
         "lw40hold",
-        &[&LONGWALL_40[..], &["--economy", "hold"]].concat(),
+        &[&LONGWALL_40[..], &["--economy", "hold,coarse"]].concat(),
     );
+    assert_eq!(sim["economy"], "hold,coarse");
     // The pushes under way moved on (a push lasts about 190 s); the supports the shearer has
     // not reached were held and stayed.
     let from_end = |j: usize| {

@@ -350,3 +350,42 @@ fn realtime_bench_writes_its_report() {
     assert_clean(&format!("rt{pid}"));
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// `--economy` takes a list; `off` with another, and the coarse step on the paper's cylinders,
+/// are refused before anything runs, naming what is wrong.
+#[test]
+fn economies_that_cannot_apply_are_refused() {
+    let dir = scratch(&face_name("economy-flags"));
+    let out = dir.join("run");
+    let out = out.to_str().expect("utf8");
+    let (status, err) = run_to_end(
+        &[
+            "sim",
+            "--preset",
+            "longwall",
+            "--economy",
+            "off,hold",
+            "--out",
+            out,
+        ],
+        Duration::from_secs(30),
+    );
+    assert!(!status.success());
+    assert!(err.contains("--economy off cannot be combined"), "{err}");
+    let (status, err) = run_to_end(
+        &[
+            "sim",
+            "--preset",
+            "face",
+            "--economy",
+            "coarse",
+            "--out",
+            out,
+        ],
+        Duration::from_secs(30),
+    );
+    assert!(!status.success());
+    assert!(err.contains("economy.step"), "{err}");
+    assert!(!dir.join("run").exists(), "nothing ran");
+    let _ = std::fs::remove_dir_all(dir);
+}

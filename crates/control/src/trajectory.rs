@@ -221,6 +221,36 @@ impl Trajectory {
     }
 
     /// Whether the support is pushing at `t_s` (the activity flag of the cooperative law).
+    /// The planned position at `t_s`, m: `sample(t_s).position_m` to the bit, without the
+    /// derivatives (a face's recorder asks it of every support every tick, and most of them
+    /// are before or after their push).
+    pub fn position_m(&self, t_s: f64) -> f64 {
+        match *self {
+            Self::Push {
+                origin_m,
+                stroke_m,
+                start_s,
+                duration_s,
+            } => {
+                // Before and after the push without the division: x ≤ 0 gives τ = 0 and
+                // x ≥ d gives x/d ≥ 1 (a correctly rounded quotient is monotone), so τ = 1;
+                // p(0) = 0 and p(1) = 1 as the polynomial gives them.
+                let x = t_s - start_s;
+                let tau = if x <= 0.0 {
+                    return origin_m + stroke_m * 0.0;
+                } else if x >= duration_s {
+                    return origin_m + stroke_m * 1.0;
+                } else {
+                    (x / duration_s).clamp(0.0, 1.0)
+                };
+                let (t2, t3) = (tau * tau, tau * tau * tau);
+                let t4 = t2 * t2;
+                origin_m + stroke_m * (t4 * (35.0 - 84.0 * tau + 70.0 * t2 - 20.0 * t3))
+            }
+            Self::Sine { .. } | Self::Trapezoid { .. } => self.sample(t_s).position_m,
+        }
+    }
+
     pub fn is_active(&self, t_s: f64) -> bool {
         self.push_span()
             .is_none_or(|(_, _, start_s, duration_s)| t_s >= start_s && t_s <= start_s + duration_s)
@@ -278,6 +308,39 @@ impl Trajectory {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_position_alone_is_the_samples_to_the_bit() {
+        let plans = [
+            Trajectory::Push {
+                origin_m: -0.4,
+                stroke_m: 0.8,
+                start_s: 5.0,
+                duration_s: 190.0,
+            },
+            Trajectory::Push {
+                origin_m: 0.3,
+                stroke_m: -0.7,
+                start_s: 0.0,
+                duration_s: 3.3,
+            },
+            Trajectory::Sine {
+                amplitude_m: 0.05,
+                omega_rad_s: 1.3,
+                ramp_per_s2: 0.4,
+            },
+        ];
+        for plan in plans {
+            for k in 0..40_000 {
+                let t = -1.0 + k as f64 * 0.0051;
+                assert_eq!(
+                    plan.position_m(t).to_bits(),
+                    plan.sample(t).position_m.to_bits(),
+                    "{plan:?} at {t}"
+                );
+            }
+        }
+    }
 
     fn check_derivatives(traj: Trajectory, times: &[f64]) {
         let h = 1e-5;

@@ -88,7 +88,7 @@ impl Engine {
             config.disturbances(),
             config.initial_states(),
             config.timing.dt_control_s,
-            config.timing.substeps,
+            config.plant_substeps(),
         )?
         .with_parts(config.plant_parts())?;
         let face = match config.economy.rest_params() {

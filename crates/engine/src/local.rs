@@ -7,6 +7,7 @@ use scenario::{InputTable, ValidConfig};
 use crate::build::build_controller;
 use crate::error::EngineError;
 use crate::support::SupportLogic;
+use crate::support_io::StepReport;
 use crate::supports::{Supports, TickInput, TickOutputs};
 
 /// Where the commands of an in-process run come from.
@@ -17,6 +18,9 @@ enum Drivers {
         /// Each support's estimate of the previous tick: what its neighbours read now.
         published: Vec<Option<NeighbourEstimate>>,
         order: Vec<usize>,
+        /// This tick, per support: asleep before and after its step (its output and report
+        /// stand as they were, but for the plan time).
+        dozing: Vec<bool>,
     },
     OpenLoop(InputTable),
 }
@@ -54,6 +58,7 @@ impl LocalSupports {
                     .filter_map(Result::transpose)
                     .collect::<Result<_, EngineError>>()?,
                 published: vec![None; n],
+                dozing: vec![false; n],
                 order: (0..n).collect(),
             },
         };
@@ -112,7 +117,10 @@ impl Supports for LocalSupports {
                 logic,
                 published,
                 order,
+                dozing,
             } => {
+                // Every support steps on what its neighbours published the tick before; what
+                // it publishes now is read next tick.
                 for &j in order.iter() {
                     let neighbours = [
                         j.checked_sub(1).and_then(|i| published[i]),
@@ -121,26 +129,29 @@ impl Supports for LocalSupports {
                     if let Some(&c) = input.alignment_m.get(j) {
                         logic[j].set_alignment(c);
                     }
+                    let was_asleep = logic[j].is_asleep();
                     let (o, report) =
                         logic[j].step(input.tick, input.t_s, input.measurements[j], neighbours);
-                    out.outputs[j] = o;
-                    out.reports[j] = report;
+                    dozing[j] = was_asleep && logic[j].is_asleep();
+                    if dozing[j] {
+                        // Its output and report are last tick's but for the plan time, the
+                        // clock's (`SupportLogic::asleep_step`): only that is written, here
+                        // and below, rather than copying them whole for most of a long face.
+                        out.reports[j].governor.plan_time_s = report.governor.plan_time_s;
+                    } else {
+                        out.outputs[j] = o;
+                        out.reports[j] = report;
+                    }
                 }
-                for ((p, o), r) in published.iter_mut().zip(&out.outputs).zip(&out.reports) {
-                    *p = Some(NeighbourEstimate {
-                        t_s: input.t_s,
-                        estimate: o.estimate,
-                        active: o.active,
-                        bend_rad: r.governor.bend_rad,
-                        plan_time_s: r.governor.plan_time_s,
-                        degraded: o.degraded,
-                        stalled: o.stalled,
-                        load: r.governor.load,
-                        dragging: r.governor.dragging,
-                        left_behind: o.left_behind,
-                        yielding: r.governor.yielding,
-                        out_of_service: r.governor.out_of_service,
-                    });
+                for (j, p) in published.iter_mut().enumerate() {
+                    let (o, r) = (&out.outputs[j], &out.reports[j]);
+                    match p {
+                        Some(p) if dozing[j] => {
+                            p.t_s = input.t_s;
+                            p.plan_time_s = r.governor.plan_time_s;
+                        }
+                        _ => *p = Some(neighbour_estimate(input.t_s, o, r)),
+                    }
                 }
             }
             Drivers::OpenLoop(table) => {
@@ -154,5 +165,23 @@ impl Supports for LocalSupports {
             }
         }
         Ok(())
+    }
+}
+
+/// What a support's neighbours read of it for the next tick.
+fn neighbour_estimate(t_s: f64, o: &ControlOutput, r: &StepReport) -> NeighbourEstimate {
+    NeighbourEstimate {
+        t_s,
+        estimate: o.estimate,
+        active: o.active,
+        bend_rad: r.governor.bend_rad,
+        plan_time_s: r.governor.plan_time_s,
+        degraded: o.degraded,
+        stalled: o.stalled,
+        load: r.governor.load,
+        dragging: r.governor.dragging,
+        left_behind: o.left_behind,
+        yielding: r.governor.yielding,
+        out_of_service: r.governor.out_of_service,
     }
 }

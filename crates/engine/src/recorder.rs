@@ -16,6 +16,8 @@ pub(crate) struct Recorder {
     pending: Option<u64>,
     snapshot: FaceState,
     observations: Vec<CylinderObservation>,
+    /// What the observation works in, kept so that a recorded tick allocates nothing.
+    scratch: hydraulics::ObserveScratch,
     measured: Vec<f64>,
     outputs: Vec<ControlOutput>,
     commands: Vec<f64>,
@@ -90,6 +92,7 @@ impl Recorder {
             pending: None,
             snapshot: FaceState::default(),
             observations: Vec::with_capacity(n),
+            scratch: hydraulics::ObserveScratch::default(),
             measured: vec![0.0; n],
             outputs: vec![ControlOutput::default(); n],
             commands: vec![0.0; n],
@@ -137,14 +140,20 @@ impl Recorder {
     pub(crate) fn record(&mut self, face: &Face, config: &ValidConfig) -> Option<&[TraceRow]> {
         let k = self.pending.take()?;
         let t = config.tick_time_s(k);
-        face.observe_recorded(&self.snapshot, &self.commands, t, &mut self.observations);
+        face.observe_recorded(
+            &self.snapshot,
+            &self.commands,
+            t,
+            &mut self.observations,
+            &mut self.scratch,
+        );
         for (j, row) in self.rows.iter_mut().enumerate() {
             let s = self.snapshot.cylinders[j];
             let o = &self.observations[j];
             let out = &self.outputs[j];
             let yd_m = match &self.passes {
-                Some(p) => p.nominal(j, t).sample(t).position_m,
-                None => self.trajectories[j].sample(t).position_m,
+                Some(p) => p.nominal(j, t).position_m(t),
+                None => self.trajectories[j].position_m(t),
             };
             *row = TraceRow {
                 t_s: t,

@@ -111,7 +111,7 @@ impl SupportLogic {
 
     /// The plan's position at `t_s` (what the support was asked to be at), m.
     pub fn planned_m(&self, t_s: f64) -> f64 {
-        self.governor.plan().sample(t_s).position_m
+        self.governor.plan().position_m(t_s)
     }
 
     /// Take over a running face after a restart. A ram that went without commands for more
@@ -407,7 +407,7 @@ impl SupportLogic {
                 self.resume_on_plan(t_s, measured_m);
             }
             None if quiet
-                && (measured_m - plan.sample(t_s).position_m).abs() < rule.band_m
+                && (measured_m - plan.position_m(t_s)).abs() < rule.band_m
                 && self.governor.settle_for_sleep() =>
             {
                 self.asleep = Some(Asleep {

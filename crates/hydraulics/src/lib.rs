@@ -31,6 +31,7 @@ pub use cylinder::{CylinderParams, CylinderState, PushSide};
 pub use disturbance::{CylinderDisturbance, Waveform};
 pub use face::{AuxState, Face, FaceError, FaceState, PlantParts, Supply};
 pub use noise::{Rng, SensorModel};
+pub use observe::ObserveScratch;
 pub use resistance::{HardSpot, PanResistance, ResistanceParams};
 pub use rest::RestParams;
 pub use sensor::SampledSensor;

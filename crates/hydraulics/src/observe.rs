@@ -196,6 +196,7 @@ impl Face {
         commands_v: &[f64],
         t_s: f64,
         out: &mut Vec<CylinderObservation>,
+        scratch: &mut ObserveScratch,
     ) {
         let n = self.len();
         let Some(rest) = self.rest.as_ref().filter(|_| self.model.full_scale) else {
@@ -207,8 +208,19 @@ impl Face {
         let model = &self.model;
         let awake = rest.awake();
         let states = &state.cylinders;
-        let mut loads = vec![CylinderLoad::default(); n];
-        let mut commands = vec![0.0; n];
+        scratch.fit(n);
+        let ObserveScratch {
+            loads,
+            commands,
+            forces,
+            rates,
+            aux_rates,
+            accelerations,
+            coupling_rates,
+        } = scratch;
+        // Only the awake entries are read below but for the accelerations, which the chain
+        // reads at every node: a held ram's is 0.
+        accelerations.fill(0.0);
         for &i in awake {
             let d = &self.disturbances[i];
             loads[i] = CylinderLoad {
@@ -218,23 +230,10 @@ impl Face {
             };
             commands[i] = state.spool_target_v(i, commands_v[i]);
         }
-        let mut forces = vec![0.0; n];
-        let mut rates = vec![CylinderRates::default(); n];
-        let mut aux_rates = vec![AuxRates::default(); n];
-        model.rates(
-            awake,
-            state,
-            &commands,
-            &loads,
-            &mut forces,
-            &mut rates,
-            &mut aux_rates,
-        );
-        let mut accelerations = vec![0.0; n];
+        model.rates(awake, state, commands, loads, forces, rates, aux_rates);
         for &i in awake {
             accelerations[i] = rates[i].acceleration_mps2;
         }
-        let mut coupling_rates = vec![0.0; n];
         let pans = model.shields.as_ref().map(|sh| {
             for (i, a) in accelerations.iter_mut().enumerate() {
                 if sh.is_lowered(i) {
@@ -245,7 +244,7 @@ impl Face {
         });
         let states = pans.as_deref().unwrap_or(states);
         if let Some(chain) = &model.parts.chain {
-            chain.force_rates(states, &accelerations, &mut coupling_rates);
+            chain.force_rates(states, accelerations, coupling_rates);
         }
         let steady = |i: usize| rest.is_held_steady(i);
         for i in 0..n {
@@ -286,5 +285,30 @@ impl Face {
                 joint_angle_rad: bend,
             };
         }
+    }
+}
+
+/// What [`Face::observe_recorded`] works in, kept from tick to tick by its caller so that a
+/// recorded tick allocates nothing.
+#[derive(Debug, Clone, Default)]
+pub struct ObserveScratch {
+    loads: Vec<CylinderLoad>,
+    commands: Vec<f64>,
+    forces: Vec<f64>,
+    rates: Vec<CylinderRates>,
+    aux_rates: Vec<AuxRates>,
+    accelerations: Vec<f64>,
+    coupling_rates: Vec<f64>,
+}
+
+impl ObserveScratch {
+    fn fit(&mut self, n: usize) {
+        self.loads.resize(n, CylinderLoad::default());
+        self.commands.resize(n, 0.0);
+        self.forces.resize(n, 0.0);
+        self.rates.resize(n, CylinderRates::default());
+        self.aux_rates.resize(n, AuxRates::default());
+        self.accelerations.resize(n, 0.0);
+        self.coupling_rates.resize(n, 0.0);
     }
 }

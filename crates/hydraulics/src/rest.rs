@@ -109,10 +109,12 @@ impl RestWatch {
     ) {
         self.awake.clear();
         let nodes = pans.unwrap_or(&state.cylinders);
+        // The largest second difference of the pan line a free joint may have, m.
+        let bound = chain.map(|c| self.params.joint_share * c.joint_limit_rad() * c.pan_length_m);
         for (i, &command_v) in commands_v.iter().enumerate() {
             let at_rest = valve_closed(valve, command_v, state, i)
                 && state.cylinders[i].velocity_mps.abs() < self.params.speed_mps
-                && chain.is_none_or(|c| joints_free(c, nodes, i, self.params.joint_share));
+                && bound.is_none_or(|b| joints_free(nodes, i, b));
             self.quiet_ticks[i] = if at_rest {
                 self.quiet_ticks[i].saturating_add(1)
             } else {
@@ -154,12 +156,11 @@ fn valve_closed(valve: &ValveParams, command_v: f64, state: &FaceState, i: usize
     valve.effective_opening_v(spool) == 0.0
 }
 
-/// Every connector at node i (the joints at i−1, i and i+1) is bent less than `share` of the
-/// free angle.
-fn joints_free(chain: &ChainParams, nodes: &[CylinderState], i: usize, share: f64) -> bool {
+/// Every connector at node i (the joints at i−1, i and i+1) has a second difference of the
+/// pan line below `bound` (the share of the free angle times the pan length).
+fn joints_free(nodes: &[CylinderState], i: usize, bound: f64) -> bool {
     let y = |j: usize| nodes[j].position_m;
     let n = nodes.len();
-    let bound = share * chain.joint_limit_rad() * chain.pan_length_m;
     (i.saturating_sub(1).max(1)..=(i + 1).min(n.saturating_sub(2)))
         .all(|j| ((y(j + 1) - y(j)) - (y(j) - y(j - 1))).abs() < bound)
 }

@@ -13,7 +13,8 @@ pub struct Summary {
     /// `cooperation.mode`: none, paper or governor.
     #[serde(default)]
     pub cooperation: String,
-    /// `economy.rest` when it is on (`hold`: an approximation); absent when off.
+    /// The economies on, as `--economy` names them (`hold`, `coarse`, `hold,coarse`: each an
+    /// approximation); absent when off.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub economy: Option<String>,
     pub seed: u64,

@@ -8,7 +8,8 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use runtime::plant::Mode;
 use scenario::config::{
-    AlignmentMode, ControllerKind, CooperationMode, RestMode, Schedule, StartKind, TuningName,
+    AlignmentMode, ControllerKind, CooperationMode, RestMode, Schedule, StartKind, StepMode,
+    TuningName,
 };
 use scenario::{Config, InputTable, ValidConfig, presets};
 
@@ -38,12 +39,14 @@ pub enum CooperationArg {
     Governor,
 }
 
-#[derive(Debug, Clone, Copy, ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum EconomyArg {
-    /// Every ram and every controller stepped every tick.
+    /// Every ram and every controller stepped every tick, at the timing's RK4 step.
     Off,
     /// Rams at rest behind closed valves held, idle supports asleep (an approximation).
     Hold,
+    /// The plant's RK4 at 0.5 ms instead of the timing's step (an approximation).
+    Coarse,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -116,10 +119,10 @@ pub struct ScenarioFlags {
     /// Shorthand for --cooperation none.
     #[arg(long, conflicts_with = "cooperation")]
     pub no_cooperation: bool,
-    /// What a step may leave out (`economy.rest`) [default: the config's; off in every
-    /// preset]
-    #[arg(long, value_enum)]
-    pub economy: Option<EconomyArg>,
+    /// What a step may leave out, comma-separated (`economy.rest`, `economy.step`):
+    /// `hold,coarse` for both [default: the config's; off in every preset]
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub economy: Vec<EconomyArg>,
     /// Passes of the shearer, cut in both directions, the shields advancing after each push
     /// (adds a default [advance] if the config has none); the run lasts the passes unless
     /// --duration says otherwise [default: the config's; 1 in every preset]
@@ -309,10 +312,20 @@ pub fn apply_flags(mut config: Config, args: &ScenarioFlags) -> Result<Config> {
             CooperationArg::Governor => CooperationMode::Governor,
         };
     }
-    if let Some(e) = args.economy {
-        config.economy.rest = match e {
-            EconomyArg::Off => RestMode::Off,
-            EconomyArg::Hold => RestMode::Hold,
+    if !args.economy.is_empty() {
+        if args.economy.contains(&EconomyArg::Off) && args.economy.len() > 1 {
+            bail!("--economy off cannot be combined with another economy");
+        }
+        let has = |e: EconomyArg| args.economy.contains(&e);
+        config.economy.rest = if has(EconomyArg::Hold) {
+            RestMode::Hold
+        } else {
+            RestMode::Off
+        };
+        config.economy.step = if has(EconomyArg::Coarse) {
+            StepMode::Coarse
+        } else {
+            StepMode::Exact
         };
     }
     if let Some(k) = args.record_every {

@@ -118,7 +118,17 @@ pub fn result_table(s: &Summary) -> String {
     }
     let worst_sat = s.saturation_pct.iter().copied().fold(0.0, f64::max);
     let economy = match &s.economy {
-        Some(e) => format!("; economy {e} (rams at rest held, idle supports asleep)"),
+        Some(e) => {
+            let what: Vec<&str> = e
+                .split(',')
+                .map(|part| match part {
+                    "hold" => "rams at rest held, idle supports asleep",
+                    "coarse" => "the plant's RK4 at 0.5 ms",
+                    other => other,
+                })
+                .collect();
+            format!("; economy {e} ({})", what.join("; "))
+        }
         None => String::new(),
     };
     let _ = writeln!(

@@ -172,7 +172,7 @@ pub fn summary(
         controller: config.controller_label().to_owned(),
         mode: mode.to_owned(),
         cooperation: config.cooperation.mode.name().to_owned(),
-        economy: config.economy.rest_params().map(|_| "hold".to_owned()),
+        economy: config.economy.label(),
         seed: config.seed,
         command: std::env::args().collect::<Vec<_>>().join(" "),
         version: version(),

@@ -12,12 +12,16 @@ use super::schema::Config;
 
 /// The largest ω·h a mode may have.
 const MAX_OMEGA_H: f64 = 1.0;
-/// The fastest a pan is assumed to slide when checking the bristle's relaxation rate, m/s.
-const PAN_SPEED_BOUND_MPS: f64 = 1.0;
+/// The fastest a pan is assumed to slide when checking the bristle's relaxation rate, m/s: 8
+/// times the `longwall` ram's flow-limited speed (0.35 l/s over its 114 cm² annulus, 31 mm/s),
+/// 28 times the fastest pan of the harshest scenario (`stalled-pair.toml` without cooperation,
+/// 8.9 mm/s in its trace of every 50th tick, a pan snapping out of a locked chain).
+const PAN_SPEED_BOUND_MPS: f64 = 0.25;
 
 pub(super) fn check(c: &Config) -> Result<(), ConfigError> {
     overrides::check(&c.overrides, c.face.supports, c.resistance.is_some())?;
-    let h = c.timing.dt_control_s / f64::from(c.timing.substeps);
+    // The step the plant takes: the economy's coarse step is checked like any other.
+    let h = c.timing.dt_control_s / f64::from(c.plant_substeps());
     let lightest_kg = (0..c.face.supports)
         .map(|j| SupportDifferences::of(&c.overrides, j).mass_scale * c.cylinder.mass_kg)
         .fold(f64::INFINITY, f64::min);
@@ -158,7 +162,7 @@ fn check_resistance(c: &Config, h: f64, lightest_kg: f64) -> Result<(), ConfigEr
     }
     // Sliding, the bristle relaxes at σ0|v|/g ≤ (F_s/F_c)/presliding per m/s of pan speed
     // (an override's scale and extra, and a hard spot, only lower F_s/F_c); a pan moves far
-    // slower than 1 m/s, even snapping out of a locked chain.
+    // slower than PAN_SPEED_BOUND_MPS, even snapping out of a locked chain.
     let relaxation = r.breakaway_n / r.coulomb_n / r.presliding_m * PAN_SPEED_BOUND_MPS;
     if relaxation * h > MAX_OMEGA_H {
         return Err(too_fast("resistance.presliding_m", relaxation, h));

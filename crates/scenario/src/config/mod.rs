@@ -23,7 +23,7 @@ mod validate_controller;
 mod validate_shears;
 
 pub use cooperation::{CooperationConfig, CooperationMode};
-pub use economy::{EconomyConfig, RestMode};
+pub use economy::{COARSE_STEP_S, EconomyConfig, RestMode, StepMode};
 pub use error::ConfigError;
 pub use faults::FaultSpec;
 pub use hosts::HostSpec;

@@ -107,6 +107,13 @@ impl Config {
         self.cooperation.lead_band_for(kind);
     }
 
+    /// RK4 substeps per control tick the plant takes: `timing.substeps`, or fewer on the
+    /// economy's coarse step.
+    pub fn plant_substeps(&self) -> u32 {
+        self.economy
+            .substeps(self.timing.dt_control_s, self.timing.substeps)
+    }
+
     /// No cooperation (`--cooperation none`).
     pub fn switch_cooperation_off(&mut self) {
         self.cooperation.mode = CooperationMode::None;

@@ -31,8 +31,8 @@ pub enum BenchCommand {
     Latency(latency::LatencyArgs),
     /// A face over two hosts (loopback, network namespaces, delay, loss) against one host.
     Hosts(hosts::HostsArgs),
-    /// One pass of a preset with the economies (`--economy hold`) and without: wall times,
-    /// their ratio, and what the approximation moved.
+    /// One pass of a preset with the economies (`--economy hold,coarse` unless told) and
+    /// without: wall times, their ratio, and what the approximations moved.
     Pass(pass::PassArgs),
     /// The far side of `bench latency` (started by it).
     #[command(hide = true)]

@@ -1,7 +1,8 @@
 //! `longwall bench pass`: one pass of a preset (the `longwall` face by default) through the
-//! engine with the economies and, in the same run, without them: the wall times and their
-//! ratio, and what the approximation moved (the pass's figures side by side, and the largest
-//! difference of any support's position between the two traces at the recorded ticks).
+//! engine with the economies (all of them unless `--economy` says which) and, in the same
+//! run, without them: the wall times and their ratio, and what the approximations moved (the
+//! pass's figures side by side, and the largest difference of any support's position between
+//! the two traces at the recorded ticks).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -9,10 +10,10 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use clap::Args;
 use runtime::rundir;
-use scenario::config::RestMode;
 use serde::Serialize;
 
 use super::common::write_report;
+use crate::args::EconomyArg;
 use crate::sweep::rows::PointMetrics;
 
 #[derive(Debug, Clone, Args)]
@@ -26,6 +27,9 @@ pub struct PassArgs {
     /// Cut the pass short, s [default: the whole pass].
     #[arg(long)]
     pub duration: Option<f64>,
+    /// The economies of the first pass, comma-separated (the second has none).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "hold,coarse")]
+    pub economy: Vec<EconomyArg>,
     /// Output directory (default: a new directory under runs/); each pass's run directory is
     /// in it.
     #[arg(long)]
@@ -34,7 +38,7 @@ pub struct PassArgs {
 
 #[derive(Debug, Serialize)]
 struct Case {
-    economy: &'static str,
+    economy: String,
     wall_s: f64,
     support_tick_us: f64,
     trace_sha256: String,
@@ -57,20 +61,23 @@ struct Outcome {
 
 pub fn run(args: &PassArgs) -> Result<ExitCode> {
     let dir = rundir::prepare(args.out.as_deref(), "bench-pass", true)?;
-    let flags = crate::args::ScenarioFlags {
-        supports: args.supports,
-        duration: args.duration,
-        ..Default::default()
-    };
-    let base = crate::args::apply_flags(crate::args::preset_config(&args.preset)?, &flags)?;
-    let stop = runtime::signals::stop_flag();
+    if args.economy.contains(&EconomyArg::Off) {
+        anyhow::bail!("--economy names the economies of the first pass; the second has none");
+    }
     let mut cases = Vec::new();
     let mut traces = Vec::new();
-    for (label, mode) in [("hold", RestMode::Hold), ("off", RestMode::Off)] {
-        let mut config = base.clone();
-        config.economy.rest = mode;
-        let config = config.validate()?;
-        let run_dir = rundir::prepare(Some(&dir.join(label)), label, true)?;
+    let stop = runtime::signals::stop_flag();
+    for economy in [args.economy.clone(), vec![EconomyArg::Off]] {
+        let flags = crate::args::ScenarioFlags {
+            supports: args.supports,
+            duration: args.duration,
+            economy,
+            ..Default::default()
+        };
+        let config = crate::args::apply_flags(crate::args::preset_config(&args.preset)?, &flags)?
+            .validate()?;
+        let label = config.economy.label().unwrap_or_else(|| "off".to_owned());
+        let run_dir = rundir::prepare(Some(&dir.join(label.replace(',', "-"))), &label, true)?;
         eprintln!(
             "bench pass: {} supports, {:.1} s simulated, economy {label} ...",
             config.face.supports, config.timing.duration_s
@@ -84,7 +91,7 @@ pub fn run(args: &PassArgs) -> Result<ExitCode> {
         )?;
         let m = PointMetrics::of(&s);
         println!(
-            "economy {label:>4}: wall {:7.1} s ({:.3} us per support-tick); pass {}, final straightness {:.3} mm, mean Ae {:.4} mm, largest connector force {:.1} kN",
+            "economy {label:>11}: wall {:7.1} s ({:.3} us per support-tick); pass {}, final straightness {:.3} mm, mean Ae {:.4} mm, largest connector force {:.1} kN",
             s.runtime.wall_s,
             s.runtime.support_tick_us,
             m.pass_time_s
@@ -116,7 +123,8 @@ pub fn run(args: &PassArgs) -> Result<ExitCode> {
         cases,
     };
     println!(
-        "economy hold / off: wall ratio {:.3} ({:.1}x faster); largest position difference at a recorded tick {:.3} mm",
+        "economy {} / off: wall ratio {:.3} ({:.1}x faster); largest position difference at a recorded tick {:.3} mm",
+        outcome.cases[0].economy,
         outcome.wall_ratio,
         1.0 / outcome.wall_ratio,
         outcome.max_position_difference_mm
