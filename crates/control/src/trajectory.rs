@@ -295,6 +295,12 @@ impl Trajectory {
             .map(|(origin_m, stroke_m, ..)| origin_m + stroke_m)
     }
 
+    /// When the push ends, s (None if it never ends).
+    pub fn end_s(&self) -> Option<f64> {
+        self.push_span()
+            .map(|(_, _, start_s, duration_s)| start_s + duration_s)
+    }
+
     /// The window over which tracking errors are scored: the push plus `settle_s` (docs/control.md),
     /// or the whole run.
     pub fn error_window_s(&self, settle_s: f64) -> (f64, f64) {

@@ -4,7 +4,8 @@
 //! hard spot and the weak ram recover, and so does the failed support once its sensor is back.
 //! With the files' own cooperation, the `governor`, the neighbours wait for the lagging support
 //! instead: the chain stays off its stops (the hard spot's exit still touches them briefly,
-//! docs/control.md says why) and the pass takes little longer.
+//! docs/control.md says why) and the pass takes little longer. A ram stalled for good is dragged
+//! within the drag share and leaves the face no further out of line than without cooperation.
 
 use std::sync::{Arc, Mutex, OnceLock};
 
@@ -319,4 +320,38 @@ fn a_ram_that_cannot_move_is_declared_stalled_once_and_can_stop_the_face() {
         "the tick of the stall is the last one run"
     );
     assert!(stop.is_done());
+}
+
+/// Nine supports, the middle one stalled for good (+300 kN: 425 kN of break-away against its
+/// 340 kN push), the drag allowed within 0.2 of the connectors' rating: the governor's
+/// neighbours drag it and each finishes its own push at the plan's end, not at its end time,
+/// so the face ends no further out of line than the chain's own drag leaves it, within the
+/// share (docs/control.md, "Dragging a stalled neighbour").
+#[test]
+fn a_stall_dragged_within_the_share_ends_no_worse_than_without_cooperation() {
+    let stalled = |mode| {
+        let mut c = presets::longwall();
+        c.cooperation.mode = mode;
+        if let Some(conveyor) = c.conveyor.as_mut() {
+            conveyor.drag_share_of_rating = Some(0.2);
+        }
+        c.overrides.push(scenario::config::Override {
+            supports: [4, 4],
+            extra_resistance_n: Some(3e5),
+            ..scenario::config::Override::default()
+        });
+        c.controller.stall_watch = Some(control::StallParams::default());
+        run(c, 9).face
+    };
+    let none = stalled(CooperationMode::None);
+    let dragged = stalled(CooperationMode::Governor);
+    assert!(
+        none.straightness_final_mm > 10.0,
+        "the stalled pan ends behind: {none:?}"
+    );
+    assert!(
+        dragged.straightness_final_mm <= none.straightness_final_mm + 0.05,
+        "dragged {dragged:?}\nnone {none:?}"
+    );
+    assert!(dragged.max_coupling_force_n <= 0.2 * 2e6, "{dragged:?}");
 }

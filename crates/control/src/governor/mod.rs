@@ -76,6 +76,11 @@ pub struct Governor {
     /// more than `sync_slow_s` because of it: it still yields (see [`Self::step`]).
     #[serde(default)]
     yielded: bool,
+    /// Its push was shaped by a drag beside it (it dragged, or a neighbour was stalled or
+    /// dragged), and no neighbour is gone around: past the plan's end it stays active until its
+    /// ram stands at the plan's end ([`Self::settle`]).
+    #[serde(default)]
+    beside_a_stall: bool,
 }
 
 /// The plan speed below which a lead is turned into plan time at this speed instead (at a
@@ -84,6 +89,15 @@ const RAM_SPEED_FLOOR_MPS: f64 = 2e-3;
 
 /// Below this progress rate, with nothing asking for more, a held support rests (idle).
 const RESTING_PROGRESS: f64 = 1e-3;
+
+/// A support whose push was shaped by a stall beside it keeps its loop closed past the plan's
+/// end until its ram is this close to the plan's end, m: the tracking error of a healthy
+/// support at rest (docs/control.md, "Dragging a stalled neighbour")...
+const SETTLED_WITHIN_M: f64 = 1e-4;
+
+/// ...or for at most this long past the plan's end, s: a ram that cannot close the gap (its
+/// neighbour left behind at the stop) rests as any other would.
+const SETTLE_AT_MOST_S: f64 = 10.0;
 
 impl Governor {
     /// A governor of `plan`; with `geometry` it cooperates, without it it only catches up after
@@ -113,6 +127,7 @@ impl Governor {
             ram_plan_time_s: 0.0,
             dragging: [false; 2],
             yielded: false,
+            beside_a_stall: false,
         }
     }
 
@@ -137,6 +152,7 @@ impl Governor {
             Warp::Cooperating => {
                 !self.stopped
                     && self.dragging == [false; 2]
+                    && !self.beside_a_stall
                     && self.delay_s.abs() < NEAR
                     && self.lags.iter().all(|l| (l - 1.0).abs() < NEAR)
             }
@@ -302,6 +318,14 @@ impl Governor {
                         n.to_go_around(face_drags) || face_drags && (n.dragging || n.stalled)
                     })
             });
+        // Beside a stall that is dragged (not one gone around: its neighbours hold in the bowl).
+        let beside_a_drag = self.dragging.contains(&true)
+            || (0..2).any(|i| {
+                exists[i] && views[i].is_some_and(|n| face_drags && (n.dragging || n.stalled))
+            });
+        let beside_a_bowl =
+            (0..2).any(|i| exists[i] && views[i].is_some_and(|n| n.to_go_around(face_drags)));
+        self.beside_a_stall = (self.beside_a_stall || beside_a_drag) && !beside_a_bowl;
         if near_a_stall && f < 1.0 && lead < -p.lead_slow_m {
             // Slowed next to a stall with its ram run past the reference: the reference moves
             // up to the ram instead of pulling it back, since a ram drawn back against a
@@ -340,6 +364,7 @@ impl Governor {
         if target == 0.0 && self.lags[2] < RESTING_PROGRESS && lead < p.lead_slow_m {
             shaped.active = false;
         }
+        shaped.active |= self.settle(t_s, own_position_m);
         self.delay_s += (1.0 - self.lags[2]) * self.dt_s;
         self.plan_time_s = t_s + self.dt_s - self.delay_s;
         if self.warp == Warp::CatchingUp
@@ -350,6 +375,30 @@ impl Governor {
             self.warp = Warp::Off;
         }
         shaped
+    }
+
+    /// Past the plan's end, after a push shaped by a stall: true while the ram is still short
+    /// of the plan's end (it was held behind its reference by the drag or the bend when the
+    /// plan time ran out, and would rest there, leaving the stalled pan short too); false, and
+    /// done, once it is there or after [`SETTLE_AT_MOST_S`]. A push without a stall beside it
+    /// never settles here, so every healthy face is as before.
+    fn settle(&mut self, t_s: f64, own_position_m: f64) -> bool {
+        if !self.beside_a_stall {
+            return false;
+        }
+        let (Some(end_s), Some(end_m)) = (self.plan.end_s(), self.plan.final_position_m()) else {
+            return false;
+        };
+        if self.plan_time_s <= end_s {
+            return false;
+        }
+        let short = (end_m - own_position_m).abs() > SETTLED_WITHIN_M;
+        if short && t_s - self.delay_s - end_s < SETTLE_AT_MOST_S && !self.stopped {
+            true
+        } else {
+            self.beside_a_stall = false;
+            false
+        }
     }
 
     /// r, ṙ, r̈, r⃛ at the current plan time and progress.
@@ -615,6 +664,51 @@ mod tests {
             [true, true],
         );
         assert!(!s.holding, "{s:?}");
+    }
+
+    /// Past its plan's end a support whose push ran beside a stalled neighbour keeps its loop
+    /// closed while its ram is short of the end, and rests once it is there; the same support
+    /// with nothing stalled beside it rests at the plan's end, short or not.
+    #[test]
+    fn beside_a_stall_a_push_ends_at_the_plan_not_at_its_end_time() {
+        let limited = PanGeometry {
+            drag_limit_n: Some(2e5),
+            ..GEOMETRY
+        };
+        let end = push().final_position_m().expect("a push ends");
+        let run = |stalled: bool, short_m: f64| {
+            let mut g = Governor::new(GovernorParams::default(), Some(limited), push(), 1e-3);
+            let mut activity = Vec::new();
+            for k in 0..33_000 {
+                let t = f64::from(k) * 1e-3;
+                // The ram a little behind its reference all along, as a dragging ram is;
+                // its neighbour level with it and, if stalled, saying so early in the push
+                // (then freed, so that the drag does not hold the plan back).
+                let y = g.plan.sample(g.plan_time_s).position_m - short_m;
+                let beside = NeighbourView {
+                    stalled: stalled && (1.0..1.5).contains(&t),
+                    ..on_plan_at(y, g.plan_time_s).expect("a view")
+                };
+                let s = g.step(t, y, [quiet(y), Some(beside)], [true, true]);
+                activity.push((t, s.active));
+            }
+            activity
+        };
+        let active_at = |a: &[(f64, bool)], t_s: f64| {
+            a.iter()
+                .find(|(t, _)| (t - t_s).abs() < 5e-4)
+                .is_some_and(|(_, on)| *on)
+        };
+        let plain = run(false, 1e-3);
+        assert!(active_at(&plain, 20.0) && !active_at(&plain, 22.0));
+        let beside = run(true, 1e-3);
+        assert!(active_at(&beside, 22.0), "short of {end} m past the end");
+        assert!(
+            active_at(&beside, 30.5) && !active_at(&beside, 31.5),
+            "at most SETTLE_AT_MOST_S"
+        );
+        let there = run(true, 0.5 * SETTLED_WITHIN_M);
+        assert!(!active_at(&there, 22.0), "within SETTLED_WITHIN_M it rests");
     }
 
     /// The static load of the stops on a node: a node bent past the free angle alone is pushed
