@@ -250,7 +250,9 @@ pub fn assert_run_equals_sim(test: &str, scenario: &[&str]) -> serde_json::Value
         run_dir.to_str().expect("utf8"),
     ];
     run_args.extend_from_slice(scenario);
-    let (status, err) = run_to_end(&run_args, Duration::from_secs(240));
+    // A hang guard, not a timing: 40 support processes over 130 s of face take about 150 s
+    // on an idle 2-core machine, and more than 240 s when it is busy.
+    let (status, err) = run_to_end(&run_args, Duration::from_secs(600));
     assert!(status.success(), "run failed: {err}");
     let (s, r) = (summary(&sim_dir), summary(&run_dir));
     assert_eq!(r["mode"], "lockstep");

@@ -24,7 +24,10 @@
 //! A stall changes two of these rules on a face with a drag limit (`drag`): a stalled neighbour
 //! is dragged (no plan-time limit, its joint may lock, the load on the nodes is limited instead),
 //! and around a neighbour left behind every bend counts, whoever is ahead on the plan, while
-//! no plan-time limit holds: the face bends around it instead of waiting. A support out of
+//! no plan-time limit holds: the face bends around it instead of waiting. Beside a dragger whose
+//! node is bent back towards it, a support is not held by the dragger's plan time either, and
+//! comes up at the drag speed; a push beside a drag ends at the plan's end position, not at its
+//! end time (`settle`). A support out of
 //! service for good (its controller failed) is gone around so on every governed face. A face
 //! without either steps exactly as before.
 
@@ -777,6 +780,41 @@ mod tests {
         assert!(
             at_limit.holding && stopped_at < 3.0,
             "{at_limit:?} at {stopped_at}"
+        );
+    }
+
+    /// A neighbour that drags a stall falls behind on its plan; a support on its other side,
+    /// behind it on the plan, is not held by that plan time while its advance eases the
+    /// dragger's bend (its node bent back towards this support): it comes up at the drag speed.
+    /// Where the advance would deepen that bend, it waits as for any neighbour behind it.
+    #[test]
+    fn beside_a_dragger_bent_back_a_support_comes_up_instead_of_waiting() {
+        let limited = PanGeometry {
+            drag_limit_n: Some(2e5),
+            ..GEOMETRY
+        };
+        let run = |bend_share: f64| {
+            let mut g = Governor::new(GovernorParams::default(), Some(limited), push(), 1e-3);
+            let mut s = None;
+            for k in 0..12_000 {
+                let t = f64::from(k) * 1e-3;
+                let y = g.plan.sample(g.plan_time_s).position_m;
+                let dragger = NeighbourView {
+                    dragging: true,
+                    bend_rad: Some(bend_share * limited.free_angle_rad),
+                    ..on_plan_at(y, 1.0).expect("a view")
+                };
+                s = Some(g.step(t, y, [Some(dragger), quiet(y)], [true, true]));
+            }
+            (s.expect("stepped"), g.plan_time_s)
+        };
+        let (waits, waited_at) = run(0.5);
+        assert!(waits.holding && waited_at < 3.0, "{waits:?} at {waited_at}");
+        let (comes_up, came_to) = run(-0.5);
+        let drag_speed = GovernorParams::default().drag_speed_mps;
+        assert!(
+            came_to > waited_at + 1.0 && comes_up.reference.velocity_mps <= 1.05 * drag_speed,
+            "{comes_up:?} at {came_to}"
         );
     }
 

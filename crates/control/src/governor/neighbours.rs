@@ -70,9 +70,19 @@ impl Governor {
             // go around sets no plan-time limit either, and both joints stay free.
             let own_deepened = own_bend.map_or(0.0, |b| -b);
             let at_drag_speed = p.drag_speed_mps / plan_speed_mps.abs().max(f64::MIN_POSITIVE);
+            let relieving = face_drags && n.dragging && n.bend_rad.is_some_and(|b| b < 0.0);
             let deepened = if gone_around || (going_around && behind < 0.0) {
                 n.bend_rad.unwrap_or(0.0).max(own_deepened)
             } else if self.dragging[i] {
+                f = f.min(at_drag_speed);
+                own_deepened
+            } else if relieving {
+                // A neighbour that drags a stall falls behind on its plan because of the drag,
+                // and its node is bent back towards this support: waiting for its plan time
+                // would hold the support it needs to come up on this side (at the face's end
+                // the only one it has), and this advance eases that bend. So only this
+                // support's own bend counts, at the drag's speed and held as in a bowl, so that
+                // the lags do not carry its own joint onto the stop.
                 f = f.min(at_drag_speed);
                 own_deepened
             } else {
@@ -80,7 +90,7 @@ impl Governor {
                 n.bend_rad.unwrap_or(0.0).max(own_deepened)
             };
             let share = deepened / geometry.free_angle_rad;
-            let bend_factor = if going_around {
+            let bend_factor = if going_around || relieving {
                 ramp_down(share, AROUND_SLOW_AT, AROUND_HOLD_AT)
             } else {
                 ramp_down(share, p.slow_at, p.hold_at)
