@@ -220,7 +220,6 @@ impl Trajectory {
         }
     }
 
-    /// Whether the support is pushing at `t_s` (the activity flag of the cooperative law).
     /// The planned position at `t_s`, m: `sample(t_s).position_m` to the bit, without the
     /// derivatives (a face's recorder asks it of every support every tick, and most of them
     /// are before or after their push).
@@ -251,6 +250,7 @@ impl Trajectory {
         }
     }
 
+    /// Whether the support is pushing at `t_s` (the activity flag of the cooperative law).
     pub fn is_active(&self, t_s: f64) -> bool {
         self.push_span()
             .is_none_or(|(_, _, start_s, duration_s)| t_s >= start_s && t_s <= start_s + duration_s)
@@ -304,10 +304,10 @@ impl Trajectory {
     /// The window over which tracking errors are scored: the push plus `settle_s` (docs/control.md),
     /// or the whole run.
     pub fn error_window_s(&self, settle_s: f64) -> (f64, f64) {
-        self.push_span().map_or(
-            (f64::NEG_INFINITY, f64::INFINITY),
-            |(_, _, start_s, duration_s)| (start_s, start_s + duration_s + settle_s),
-        )
+        match (self.push_span(), self.end_s()) {
+            (Some((_, _, start_s, _)), Some(end_s)) => (start_s, end_s + settle_s),
+            _ => (f64::NEG_INFINITY, f64::INFINITY),
+        }
     }
 }
 
