@@ -273,12 +273,16 @@ fn on_a_slow_coarse_sensor_the_governed_face_still_passes_straight() {
 /// Three supports, the middle one under 600 kN more than its 340 kN push can move: the stall
 /// watch declares it once (3 s at full opening without 5 mm of travel), no healthy support is
 /// taken for stalled, 30 s later it is left behind, and with `on_stall = "stop"` the run ends
-/// on that tick, naming it.
+/// on that tick, naming it. Without the preset's drag share, so that its neighbours wait for
+/// it: dragged, it would be freed and stall again (the drag's own tests).
 #[test]
 fn a_ram_that_cannot_move_is_declared_stalled_once_and_can_stop_the_face() {
     let stalled_face = |on_stall| {
         let mut c = presets::longwall();
         c.face.supports = 3;
+        if let Some(conveyor) = c.conveyor.as_mut() {
+            conveyor.drag_share_of_rating = None;
+        }
         c.timing.duration_s = 110.0;
         c.overrides.push(scenario::config::Override {
             supports: [1, 1],

@@ -299,12 +299,9 @@ impl Governor {
         // the bowl around one that never moves again its plan time falls further behind each
         // tick, and a neighbour that no longer felt the bend would wait for that plan time,
         // and its own neighbour for it, to the end of the face. Caught up, or at its plan's
-        // end, it is a support like any other again. Only on a face without a drag limit,
-        // where only a support out of service is gone around: around a stall left behind on a
-        // face with one, it let the bowl's neighbours load the stalled pair to 452 kN against
-        // 407 kN without it (docs/control.md), and that face waits past the bowl instead.
-        let face_drags = self.geometry.is_some_and(|g| g.drag_limit_n.is_some());
-        if yielding && !face_drags {
+        // end, it is a support like any other again. On every face: around the stalled pair
+        // left behind it also lowered the largest force from 465 to 373 kN (docs/control.md).
+        if yielding {
             self.yielded = true;
         } else if finishing || t_s - ram_time <= p.sync_slow_s {
             self.yielded = false;
@@ -313,6 +310,7 @@ impl Governor {
         if self.stopped {
             f = 0.0;
         }
+        let face_drags = self.geometry.is_some_and(|g| g.drag_limit_n.is_some());
         // Next to a stall: dragging, next to a support that drags, or next to one to go around.
         let near_a_stall = self.dragging.contains(&true)
             || (0..2).any(|i| {

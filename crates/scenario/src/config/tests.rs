@@ -93,6 +93,7 @@ fn a_negative_or_non_finite_connector_rating_is_refused() {
     let mut c = presets::longwall();
     if let Some(k) = &mut c.conveyor {
         k.rated_connector_load_n = None;
+        k.drag_share_of_rating = None;
     }
     let text = c.clone().validate().expect("valid").to_toml();
     assert!(!text.contains("rated_connector_load_n"), "{text}");

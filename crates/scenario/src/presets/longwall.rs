@@ -91,7 +91,8 @@ pub fn longwall() -> Config {
         stop_stiffness_n_m_per_rad: 5e8,
         stop_damping_n_m_s_per_rad: 4.8e5,
         rated_connector_load_n: Some(2.0e6),
-        drag_share_of_rating: None,
+        // An assumption (deploy/longwall.toml): 400 kN of the assumed 2 MN rating.
+        drag_share_of_rating: Some(0.2),
     });
     c.supply = Some(SupplyParams {
         pump_flow_m3_s: 400.0 / 60_000.0,
