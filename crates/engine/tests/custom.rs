@@ -181,9 +181,13 @@ fn run_to_end(mut engine: Engine) -> Engine {
     engine
 }
 
-fn failing_on(supports: usize, cooperation: CooperationMode) -> Engine {
+/// `drag_share`: the conveyor's `drag_share_of_rating` (the preset's, `Some(0.2)`, or none).
+fn failing_on(supports: usize, cooperation: CooperationMode, drag_share: Option<f64>) -> Engine {
     let mut c = longwall_12(ControllerKind::Custom);
     c.face.supports = supports;
+    if let Some(conveyor) = c.conveyor.as_mut() {
+        conveyor.drag_share_of_rating = drag_share;
+    }
     c.timing.duration_s = 5.0 + (supports as f64 - 1.0) * 10.5 + 210.0 + 10.0;
     c.cooperation.mode = cooperation;
     c.controller.custom = Some("name = \"failing-nnoc\"".parse().expect("table"));
@@ -194,7 +198,7 @@ fn failing_on(supports: usize, cooperation: CooperationMode) -> Engine {
 }
 
 /// Under the reference governor a support out of service for good (its controller failed) is
-/// gone around, on a face without a drag share too: its neighbours bend into the bowl around it
+/// gone around, with the preset's drag share and without one: its neighbours bend into the bowl around it
 /// within the free angle, and every support beyond the bowl finishes its push, with the chain
 /// less loaded, and far less often on its stops, than without cooperation, where the
 /// neighbours drag the held pan. (A support whose sensor failed may come back, and is waited
@@ -202,9 +206,11 @@ fn failing_on(supports: usize, cooperation: CooperationMode) -> Engine {
 #[test]
 fn under_the_governor_a_failed_controller_is_gone_around_and_the_rest_finish() {
     const SUPPORTS: usize = 26;
-    let governed = failing_on(SUPPORTS, CooperationMode::Governor);
-    let none = failing_on(SUPPORTS, CooperationMode::None);
-    for e in [&governed, &none] {
+    const PRESET_SHARE: Option<f64> = Some(0.2);
+    let governed = failing_on(SUPPORTS, CooperationMode::Governor, PRESET_SHARE);
+    let none = failing_on(SUPPORTS, CooperationMode::None, PRESET_SHARE);
+    let governed_without_share = failing_on(SUPPORTS, CooperationMode::Governor, None);
+    for e in [&governed, &none, &governed_without_share] {
         let f = e.faults();
         assert_eq!(f.degraded.len(), 1, "{:?}", f.degraded);
         assert_eq!(
@@ -227,20 +233,25 @@ fn under_the_governor_a_failed_controller_is_gone_around_and_the_rest_finish() {
             m.straightness_final_mm
         );
     }
-    let finished = |j: usize| face.final_error_mm[j].is_some_and(|e| e.abs() < 2.0);
-    // The bowl: quadratic in the distance from the held pan, within the free angle (0.7 of it
-    // at most at every joint), so 800 mm deep it spans about 12 supports on either side.
-    let beyond_the_bowl = FAIL_SUPPORT + 13..SUPPORTS;
-    assert!(
-        beyond_the_bowl.clone().all(finished),
-        "supports {beyond_the_bowl:?} finish: {:?}",
-        face.final_error_mm
-    );
-    assert!(
-        face.final_error_mm[FAIL_SUPPORT].is_some_and(|e| e < -790.0),
-        "the failed support stays where it stood: {:?}",
-        face.final_error_mm[FAIL_SUPPORT]
-    );
+    let without_share = governed_without_share
+        .metrics()
+        .face(&governed_without_share.final_positions_m());
+    for (share, f) in [(PRESET_SHARE, &face), (None, &without_share)] {
+        let finished = |j: usize| f.final_error_mm[j].is_some_and(|e| e.abs() < 2.0);
+        // The bowl: quadratic in the distance from the held pan, within the free angle (0.7 of
+        // it at most at every joint), so 800 mm deep it spans about 12 supports on either side.
+        let beyond_the_bowl = FAIL_SUPPORT + 13..SUPPORTS;
+        assert!(
+            beyond_the_bowl.clone().all(finished),
+            "share {share:?}: supports {beyond_the_bowl:?} finish: {:?}",
+            f.final_error_mm
+        );
+        assert!(
+            f.final_error_mm[FAIL_SUPPORT].is_some_and(|e| e < -790.0),
+            "share {share:?}: the failed support stays where it stood: {:?}",
+            f.final_error_mm[FAIL_SUPPORT]
+        );
+    }
     // Stick-slip jumps of the rams that inch forward in the bowl still carry some of its joints
     // onto their stops now and then, but for far less time, and with less load, than the drag.
     assert!(
