@@ -181,7 +181,7 @@ fn run_to_end(mut engine: Engine) -> Engine {
     engine
 }
 
-/// `drag_share`: the conveyor's `drag_share_of_rating` (the preset's, `Some(0.2)`, or none).
+/// `drag_share`: the conveyor's `drag_share_of_rating` (the preset's, or none).
 fn failing_on(supports: usize, cooperation: CooperationMode, drag_share: Option<f64>) -> Engine {
     let mut c = longwall_12(ControllerKind::Custom);
     c.face.supports = supports;
@@ -198,17 +198,20 @@ fn failing_on(supports: usize, cooperation: CooperationMode, drag_share: Option<
 }
 
 /// Under the reference governor a support out of service for good (its controller failed) is
-/// gone around, with the preset's drag share and without one: its neighbours bend into the bowl around it
-/// within the free angle, and every support beyond the bowl finishes its push, with the chain
+/// gone around, with the preset's drag share and without one: its neighbours bend into the bowl
+/// around it within the free angle, and every support beyond the bowl finishes its push, with the chain
 /// less loaded, and far less often on its stops, than without cooperation, where the
 /// neighbours drag the held pan. (A support whose sensor failed may come back, and is waited
 /// for: the governor's own tests.)
 #[test]
 fn under_the_governor_a_failed_controller_is_gone_around_and_the_rest_finish() {
     const SUPPORTS: usize = 26;
-    const PRESET_SHARE: Option<f64> = Some(0.2);
-    let governed = failing_on(SUPPORTS, CooperationMode::Governor, PRESET_SHARE);
-    let none = failing_on(SUPPORTS, CooperationMode::None, PRESET_SHARE);
+    let preset_share = presets::longwall()
+        .conveyor
+        .and_then(|c| c.drag_share_of_rating);
+    assert!(preset_share.is_some(), "the preset drags a stall");
+    let governed = failing_on(SUPPORTS, CooperationMode::Governor, preset_share);
+    let none = failing_on(SUPPORTS, CooperationMode::None, preset_share);
     let governed_without_share = failing_on(SUPPORTS, CooperationMode::Governor, None);
     for e in [&governed, &none, &governed_without_share] {
         let f = e.faults();
@@ -236,7 +239,7 @@ fn under_the_governor_a_failed_controller_is_gone_around_and_the_rest_finish() {
     let without_share = governed_without_share
         .metrics()
         .face(&governed_without_share.final_positions_m());
-    for (share, f) in [(PRESET_SHARE, &face), (None, &without_share)] {
+    for (share, f) in [(preset_share, &face), (None, &without_share)] {
         let finished = |j: usize| f.final_error_mm[j].is_some_and(|e| e.abs() < 2.0);
         // The bowl: quadratic in the distance from the held pan, within the free angle (0.7 of
         // it at most at every joint), so 800 mm deep it spans about 12 supports on either side.

@@ -269,8 +269,9 @@ impl Governor {
         let ram_time = self.plan_time_s
             - (lead - p.lead_slow_m).max(0.0) / planned.velocity_mps.max(RAM_SPEED_FLOOR_MPS);
         self.ram_plan_time_s = ram_time;
+        let face_drags = self.geometry.is_some_and(|g| g.drag_limit_n.is_some());
         let dragger = Dragger {
-            drags: self.geometry.is_some_and(|g| g.drag_limit_n.is_some()),
+            drags: face_drags,
             ram_plan_time_s: ram_time,
             sync_slow_s: p.sync_slow_s,
             stale_ticks: p.stale_ticks,
@@ -310,7 +311,6 @@ impl Governor {
         if self.stopped {
             f = 0.0;
         }
-        let face_drags = self.geometry.is_some_and(|g| g.drag_limit_n.is_some());
         // Next to a stall: dragging, next to a support that drags, or next to one to go around.
         let near_a_stall = self.dragging.contains(&true)
             || (0..2).any(|i| {
@@ -464,6 +464,24 @@ mod tests {
             failed: false,
             ..NeighbourView::default()
         })
+    }
+
+    /// A governor of [`push`] on `geometry` whose ram follows its reference exactly, stepped
+    /// `ticks` ms beside the neighbours (previous, next) that `beside(y)` makes of its position:
+    /// its last output and its plan time then.
+    fn tracking(
+        geometry: PanGeometry,
+        ticks: u32,
+        beside: impl Fn(f64) -> [Option<NeighbourView>; 2],
+    ) -> (Shaped, Governor) {
+        let mut g = Governor::new(GovernorParams::default(), Some(geometry), push(), 1e-3);
+        let mut s = None;
+        for k in 0..ticks {
+            let t = f64::from(k) * 1e-3;
+            let y = g.plan.sample(g.plan_time_s).position_m;
+            s = Some(g.step(t, y, beside(y), [true, true]));
+        }
+        (s.expect("stepped"), g)
     }
 
     /// Without cooperation and without a takeover the reference is the plan, to the bit.
@@ -743,11 +761,7 @@ mod tests {
             ..GEOMETRY
         };
         let run = |geometry: PanGeometry, stalled: bool, load: PanLoad| {
-            let mut g = Governor::new(GovernorParams::default(), Some(geometry), push(), 1e-3);
-            let mut s = None;
-            for k in 0..12_000 {
-                let t = f64::from(k) * 1e-3;
-                let y = g.plan.sample(g.plan_time_s).position_m;
+            let (s, g) = tracking(geometry, 12_000, |y| {
                 // Dragged along 20 mm behind, its own joint just on its stop (a pull of 29 kN
                 // on this support, well within the limit), this support's joint free, and its
                 // plan time stuck at the start.
@@ -757,9 +771,9 @@ mod tests {
                     bend_rad: Some(geometry.free_angle_rad + 1e-4),
                     ..on_plan_at(y - 0.02, 1.0).expect("a view")
                 };
-                s = Some(g.step(t, y, [quiet(y), Some(stuck)], [true, true]));
-            }
-            (s.expect("stepped"), g.plan_time_s)
+                [quiet(y), Some(stuck)]
+            });
+            (s, g.plan_time_s)
         };
         let (waits, waited_at) = run(limited, false, PanLoad::Light);
         assert!(waits.holding && waited_at < 3.0, "{waits:?} at {waited_at}");
@@ -792,19 +806,15 @@ mod tests {
             ..GEOMETRY
         };
         let run = |bend_share: f64| {
-            let mut g = Governor::new(GovernorParams::default(), Some(limited), push(), 1e-3);
-            let mut s = None;
-            for k in 0..12_000 {
-                let t = f64::from(k) * 1e-3;
-                let y = g.plan.sample(g.plan_time_s).position_m;
+            let (s, g) = tracking(limited, 12_000, |y| {
                 let dragger = NeighbourView {
                     dragging: true,
                     bend_rad: Some(bend_share * limited.free_angle_rad),
                     ..on_plan_at(y, 1.0).expect("a view")
                 };
-                s = Some(g.step(t, y, [Some(dragger), quiet(y)], [true, true]));
-            }
-            (s.expect("stepped"), g.plan_time_s)
+                [Some(dragger), quiet(y)]
+            });
+            (s, g.plan_time_s)
         };
         let (waits, waited_at) = run(0.5);
         assert!(waits.holding && waited_at < 3.0, "{waits:?} at {waited_at}");
@@ -831,11 +841,7 @@ mod tests {
             ..NeighbourView::default()
         };
         let run = |geometry: PanGeometry, kind: NeighbourView| {
-            let mut g = Governor::new(GovernorParams::default(), Some(geometry), push(), 1e-3);
-            let mut s = None;
-            for k in 0..15_000 {
-                let t = f64::from(k) * 1e-3;
-                let y = g.plan.sample(g.plan_time_s).position_m;
+            let (s, g) = tracking(geometry, 15_000, |y| {
                 // Stuck at the start; its bend is what this support's lead over it makes.
                 let bend = (y + 0.4) / geometry.pan_length_m;
                 let left = NeighbourView {
@@ -846,9 +852,8 @@ mod tests {
                     bend_rad: Some(bend),
                     ..on_plan_at(-0.4, 1.0).expect("a view")
                 };
-                s = Some(g.step(t, y, [quiet(y), Some(left)], [true, true]));
-            }
-            let s = s.expect("stepped");
+                [quiet(y), Some(left)]
+            });
             (s, g.plan.sample(g.plan_time_s).position_m + 0.4)
         };
         let (waits, lead) = run(GEOMETRY, stalled_left_behind);

@@ -73,16 +73,14 @@ impl Governor {
             let relieving = face_drags && n.dragging && n.bend_rad.is_some_and(|b| b < 0.0);
             let deepened = if gone_around || (going_around && behind < 0.0) {
                 n.bend_rad.unwrap_or(0.0).max(own_deepened)
-            } else if self.dragging[i] {
-                f = f.min(at_drag_speed);
-                own_deepened
-            } else if relieving {
-                // A neighbour that drags a stall falls behind on its plan because of the drag,
-                // and its node is bent back towards this support: waiting for its plan time
-                // would hold the support it needs to come up on this side (at the face's end
-                // the only one it has), and this advance eases that bend. So only this
-                // support's own bend counts, at the drag's speed and held as in a bowl, so that
-                // the lags do not carry its own joint onto the stop.
+            } else if self.dragging[i] || relieving {
+                // Dragged, or relieved: a neighbour that drags a stall falls behind on its plan
+                // because of the drag, and its node is bent back towards this support, so
+                // waiting for its plan time would hold the support it needs to come up on this
+                // side (at the face's end the only one it has), while this advance eases that
+                // bend. Either way only this support's own bend counts, at the drag's speed
+                // (held as in a bowl when relieving, below, so that the lags do not carry its
+                // own joint onto the stop).
                 f = f.min(at_drag_speed);
                 own_deepened
             } else {
