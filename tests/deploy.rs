@@ -48,6 +48,13 @@ fn deploy_files_are_in_sync_and_valid() {
         two.hosts.iter().map(|h| h.supports).collect::<Vec<_>>(),
         [[0, 19], [20, 39]]
     );
+    // Between machines the example is mutual TLS, with the files the docs name.
+    assert!(two.hosts.iter().all(scenario::config::HostSpec::is_tls));
+    let link = two.hosts_link.as_ref().expect("[hosts_link]");
+    assert_eq!(
+        link.ca_certificate.as_deref(),
+        Some("/etc/longwall/certs/ca.crt")
+    );
     let lo = std::fs::read_to_string(root.join("deploy/hosts/loopback.toml")).expect("loopback");
     let lo = scenario::Config::from_toml(&lo)
         .expect("loopback.toml parses")

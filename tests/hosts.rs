@@ -2,7 +2,8 @@
 //! each test (skipped, saying why, where namespaces cannot be made). Host `a` runs the plant,
 //! its gateway and supports 0..=19 under `longwall run`; host `b` runs its agent and supports
 //! 20..=39 under `longwall host`. Each host has its own iceoryx2 prefix (face `F` and `F-b`),
-//! and the Zenoh traffic crosses only the veth pair.
+//! and the Zenoh traffic crosses only the veth pair: mutual TLS with certificates that
+//! `longwall certs` makes for the test, or plain TCP where the test says so.
 
 mod common;
 
@@ -14,12 +15,21 @@ use std::time::Duration;
 
 use common::*;
 use longwall::tools::netns::{NetnsPair, Side};
-use scenario::config::HostSpec;
+use scenario::config::{HostSpec, HostsLink, LinkTransport};
 
 /// One face across hosts at a time: each is 40 processes and more on two cores.
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
 const SUPPORTS: usize = 40;
+
+/// What the test face's link runs on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Link {
+    /// `tls/` endpoints, a CA and a certificate per host in `certs/` beside the config.
+    Tls,
+    /// `tcp/` endpoints (`transport = "plain-tcp"` off loopback).
+    PlainTcp,
+}
 
 /// Two hosts, their config, and the processes started on them; dropping it stops them and
 /// removes what they left (the namespaces go with the pair).
@@ -35,13 +45,17 @@ struct TwoHosts {
 impl TwoHosts {
     /// None (and a message) where network namespaces cannot be made.
     fn new(test: &str, tag: u8, duration_s: f64) -> Option<Self> {
+        Self::over(test, tag, duration_s, Link::Tls)
+    }
+
+    fn over(test: &str, tag: u8, duration_s: f64, link: Link) -> Option<Self> {
         let pid = std::process::id();
         match NetnsPair::create(
             &format!("lw{}{tag}", pid % 100_000),
             200 + tag,
             (pid % 250) as u8,
         ) {
-            Ok(pair) => Some(Self::with(test, Some(pair), duration_s)),
+            Ok(pair) => Some(Self::with(test, Some(pair), duration_s, link)),
             Err(e) => {
                 eprintln!("SKIPPED {test}: network namespaces cannot be made here ({e:#})");
                 None
@@ -49,21 +63,33 @@ impl TwoHosts {
         }
     }
 
-    /// Both hosts on loopback (on ports from the test's pid).
+    /// Both hosts on loopback (on ports from the test's pid), over plain TCP.
     fn on_loopback(test: &str, duration_s: f64) -> Self {
-        Self::with(test, None, duration_s)
+        Self::with(test, None, duration_s, Link::PlainTcp)
     }
 
-    fn with(test: &str, pair: Option<NetnsPair>, duration_s: f64) -> Self {
+    fn with(test: &str, pair: Option<NetnsPair>, duration_s: f64, link: Link) -> Self {
         let face = face_name(test);
         let dir = scratch(&face);
         let port = 30_000 + (std::process::id() % 15_000) as u16 * 2;
-        let endpoint = |side: Side| match &pair {
-            Some(p) => format!("tcp/{}:7447", p.address(side)),
-            None => format!("tcp/127.0.0.1:{}", port + u16::from(side == Side::B)),
+        let scheme = match link {
+            Link::Tls => "tls",
+            Link::PlainTcp => "tcp",
         };
+        let address = |side: Side| match &pair {
+            Some(p) => (p.address(side).to_owned(), 7447),
+            None => ("127.0.0.1".to_owned(), port + u16::from(side == Side::B)),
+        };
+        let endpoint = |side: Side| {
+            let (host, port) = address(side);
+            format!("{scheme}/{host}:{port}")
+        };
+        if link == Link::Tls {
+            let hosts = format!("a={},b={}", address(Side::A).0, address(Side::B).0);
+            make_certs(&dir.join("certs"), &hosts);
+        }
         let config = dir.join("face.toml");
-        let text = face_config(duration_s, [endpoint(Side::A), endpoint(Side::B)]);
+        let text = face_config(duration_s, [endpoint(Side::A), endpoint(Side::B)], link);
         std::fs::write(&config, text).expect("config");
         Self {
             config,
@@ -197,8 +223,18 @@ impl Drop for TwoHosts {
     }
 }
 
-/// The test face's config as TOML: 40 supports, a on 0..=19 and b on 20..=39.
-fn face_config(duration_s: f64, endpoints: [String; 2]) -> String {
+/// `longwall certs DIR --hosts HOSTS`.
+fn make_certs(dir: &Path, hosts: &str) {
+    let (status, err) = run_to_end(
+        &["certs", dir.to_str().expect("utf8"), "--hosts", hosts],
+        Duration::from_secs(30),
+    );
+    assert!(status.success(), "longwall certs: {err}");
+}
+
+/// The test face's config as TOML: 40 supports, a on 0..=19 and b on 20..=39; on TLS the
+/// certificates in `certs/` beside it.
+fn face_config(duration_s: f64, endpoints: [String; 2], link: Link) -> String {
     let mut c = scenario::presets::face();
     c.face.supports = SUPPORTS;
     c.timing.duration_s = duration_s;
@@ -211,6 +247,17 @@ fn face_config(duration_s: f64, endpoints: [String; 2]) -> String {
             supports,
         })
         .to_vec();
+    c.hosts_link = Some(match link {
+        Link::Tls => HostsLink {
+            transport: LinkTransport::Tls,
+            ca_certificate: Some("certs/ca.crt".into()),
+            certificate_dir: Some("certs".into()),
+        },
+        Link::PlainTcp => HostsLink {
+            transport: LinkTransport::PlainTcp,
+            ..HostsLink::default()
+        },
+    });
     c.validate().expect("valid").to_toml()
 }
 
@@ -234,7 +281,7 @@ fn safe_supports(log: &str) -> std::collections::BTreeSet<usize> {
 }
 
 #[test]
-fn a_face_across_two_namespaces_equals_sim_bit_for_bit() {
+fn a_tls_face_across_two_namespaces_equals_sim_bit_for_bit() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let Some(mut t) = TwoHosts::new("hosts-equal", 1, 6.0) else {
         return;
@@ -417,4 +464,126 @@ fn a_face_across_hosts_runs_in_real_time() {
         "{r}"
     );
     t.assert_clean();
+}
+
+#[test]
+fn a_host_with_a_certificate_of_another_ca_is_refused_and_named() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(mut t) = TwoHosts::new("hosts-ca", 5, 3.0) else {
+        return;
+    };
+    // Host b's own folder: the same config, beside certificates of another CA.
+    let other = t.path("other");
+    std::fs::create_dir_all(&other).expect("dir");
+    std::fs::copy(&t.config, other.join("face.toml")).expect("copy");
+    let b_address = t
+        .pair
+        .as_ref()
+        .expect("namespaces")
+        .address(Side::B)
+        .to_owned();
+    make_certs(&other.join("certs"), &format!("b={b_address}"));
+    let a = t.start_a();
+    let wrong = t.start_b_with(&other.join("face.toml"), &[]);
+    let named = |log: &str, host: &str| {
+        log.contains(&format!("host `{host}`")) && log.contains("not signed by the face's CA")
+    };
+    wait_until(
+        Duration::from_secs(60),
+        "host a to name the refusal",
+        || named(&t.log("a"), "b"),
+    );
+    wait_until(
+        Duration::from_secs(60),
+        "host b to name the refusal",
+        || named(&t.log("b"), "a"),
+    );
+    assert!(
+        t.children[a].try_wait().expect("wait").is_none(),
+        "host a keeps waiting for the right host b: {}",
+        t.log("a")
+    );
+    // Stopped as an operator would (its agent goes with it and frees the port).
+    let _ = std::process::Command::new("kill")
+        .args(["-INT", &t.children[wrong].id().to_string()])
+        .status();
+    t.wait(wrong, "the host b of the other CA");
+    // The right host b joins the face that waited, which runs to its end.
+    let b = t.start_b(&["--force"]);
+    t.both_succeed(a, b);
+    assert_eq!(summary(&t.path("a"))["complete"], true);
+    t.assert_clean();
+}
+
+/// Whether `bytes` holds `needle`.
+fn holds(bytes: &[u8], needle: &[u8]) -> bool {
+    bytes.windows(needle.len()).any(|w| w == needle)
+}
+
+#[test]
+fn no_frame_header_crosses_the_veth_in_the_clear() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    // Plain TCP first: the same search must find the header there, or it proves nothing.
+    for (link, tag, name) in [
+        (Link::PlainTcp, 6, "hosts-clear-tcp"),
+        (Link::Tls, 7, "hosts-clear-tls"),
+    ] {
+        let Some(mut t) = TwoHosts::over(name, tag, 1.0, link) else {
+            return;
+        };
+        let pcap = t.path("link.pcap");
+        let pair = t.pair.as_ref().expect("namespaces");
+        // -U: every packet written as it comes, so a kill loses nothing.
+        let dump = pair
+            .command(Side::A, "tcpdump")
+            .args(["-i", pair.veth(Side::A), "-U", "-s", "0", "-w"])
+            .arg(&pcap)
+            .arg("tcp")
+            .stdout(Stdio::null())
+            .stderr(File::create(t.path("tcpdump.err")).expect("log"))
+            .spawn()
+            .expect("tcpdump (Debian's package; .ci/run installs it)");
+        // Killed with the hosts, also when the test fails.
+        t.children.push(dump);
+        let dump = t.children.len() - 1;
+        wait_until(Duration::from_secs(10), "tcpdump to listen", || {
+            std::fs::read_to_string(t.path("tcpdump.err")).is_ok_and(|e| e.contains("listening"))
+        });
+        let b = t.start_b(&[]);
+        let a = t.start_a();
+        t.both_succeed(a, b);
+        std::thread::sleep(Duration::from_millis(300));
+        let _ = t.children[dump].kill();
+        let _ = t.children[dump].wait();
+        let captured = std::fs::read(&pcap).expect("capture");
+        let r = summary(&t.path("a"));
+        let run = u64::from_str_radix(r["run_id"].as_str().expect("run id"), 16).expect("hex");
+        let fingerprint =
+            u64::from_str_radix(r["config_fingerprint"].as_str().expect("fingerprint"), 16)
+                .expect("hex");
+        // A frame header: version, protocol, fingerprint, run (little-endian, fixed width).
+        let (run_bytes, fp_bytes) = (run.to_le_bytes(), fingerprint.to_le_bytes());
+        assert!(
+            captured.len() > 10_000,
+            "{name}: the capture holds the face's traffic ({} bytes)",
+            captured.len()
+        );
+        let clear = link == Link::PlainTcp;
+        assert_eq!(
+            holds(&captured, &run_bytes),
+            clear,
+            "{name}: the run id in the clear"
+        );
+        assert_eq!(
+            holds(&captured, &fp_bytes),
+            clear,
+            "{name}: the fingerprint in the clear"
+        );
+        assert_eq!(
+            holds(&captured, b"longwall/"),
+            clear,
+            "{name}: the key expressions in the clear"
+        );
+        t.assert_clean();
+    }
 }

@@ -112,12 +112,19 @@ fn latency_bench_writes_its_report() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
-/// `longwall bench hosts` (the loopback row only, short) writes one row per link with its
-/// round trip, the single host beside it, and leaves both hosts' faces clean.
+/// `longwall bench hosts` (the loopback and veth+tls rows, short) writes one row per link with
+/// its round trip, the single host beside it, and leaves both hosts' faces clean; veth+tls
+/// only where network namespaces can be made.
 #[test]
 fn hosts_bench_writes_its_report() {
     let face = face_name("hostsbench");
     let dir = scratch(&face);
+    let namespaces = longwall::tools::netns::NetnsPair::create(
+        &format!("lq{}", std::process::id() % 100_000),
+        199,
+        (std::process::id() % 250) as u8,
+    )
+    .is_ok();
     let (pid, report) = run_bench(
         &[
             "hosts",
@@ -126,19 +133,28 @@ fn hosts_bench_writes_its_report() {
             "--ticks",
             "300",
             "--links",
-            "loopback",
+            "loopback,veth+tls",
         ],
         &dir,
     );
     assert_eq!(report["bench"], "hosts");
     let rows = report["results"].as_array().expect("results");
-    assert_eq!(rows.len(), 2, "{rows:?}");
+    assert_eq!(rows.len(), 2 + usize::from(namespaces), "{rows:?}");
+    if namespaces {
+        let tls = &rows[2];
+        assert_eq!(
+            (tls["link"].as_str(), tls["transport"].as_str()),
+            (Some("veth+tls"), Some("zenoh/tls"))
+        );
+        assert_eq!(tls["round_trip"]["samples"], 300, "{tls}");
+        assert_eq!(tls["rejected_frames"], 0);
+    }
     assert_eq!(rows[0]["link"], "single");
     assert_eq!(rows[0]["overhead_us_per_tick"], 0.0);
     let r = &rows[1];
     assert_eq!(
         (r["link"].as_str(), r["transport"].as_str()),
-        (Some("loopback"), Some("zenoh"))
+        (Some("loopback"), Some("zenoh/tcp"))
     );
     assert_eq!(r["hosts"], 2);
     assert_eq!(

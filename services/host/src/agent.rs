@@ -27,6 +27,7 @@ use wire::{
 };
 
 use crate::link::{Link, open_session};
+use crate::security::HostSecurity;
 use crate::{silence_limit, support_wait};
 
 pub use runtime::host_args::AgentArgs;
@@ -92,7 +93,12 @@ impl Agent {
         }
         let plant_host = &config.hosts[0];
         let deadline = Instant::now() + Duration::from_secs(args.process.startup_timeout_s);
-        let session = open_session(&spec.endpoint, Some(&plant_host.endpoint))?;
+        let mut security = HostSecurity::open(&config, spec)?;
+        let session = open_session(
+            &spec.endpoint,
+            Some(&plant_host.endpoint),
+            &security.settings,
+        )?;
         let mut link = Link::new(
             &session,
             &plant_host.name,
@@ -104,7 +110,10 @@ impl Agent {
                 host: index,
             },
         )?;
-        let Some((run, realtime)) = greet(&mut link, &args.name, deadline, &stop)? else {
+        let Some((run, realtime)) = greet(&mut link, &args.name, deadline, &stop, &mut || {
+            security.watch(plant_host).map(str::to_owned)
+        })?
+        else {
             return Ok(None);
         };
         if realtime {
@@ -302,6 +311,7 @@ fn greet(
     name: &str,
     deadline: Instant,
     stop: &AtomicBool,
+    refused: &mut dyn FnMut() -> Option<String>,
 ) -> Result<Option<(u64, bool)>> {
     let hello = Envelope {
         header: FrameHeader::new(link.expect.fingerprint, 0, link.expect.host, 0),
@@ -313,10 +323,12 @@ fn greet(
         if stop.load(Ordering::Relaxed) {
             return Ok(None);
         }
+        let why = refused();
         if Instant::now() > deadline {
             bail!(
-                "host `{name}`: the plant's host `{}` did not answer before the start-up timeout",
-                link.peer
+                "host `{name}`: the plant's host `{}` did not answer before the start-up timeout{}",
+                link.peer,
+                why.map(|w| format!(" ({w})")).unwrap_or_default()
             );
         }
         link.send(&hello)?;

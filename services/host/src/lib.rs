@@ -6,6 +6,7 @@
 pub mod agent;
 pub mod gateway;
 pub mod link;
+pub mod security;
 
 use std::time::Duration;
 

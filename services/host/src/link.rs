@@ -1,7 +1,7 @@
-//! The Zenoh side of a host: one session per process (peer mode, TCP only, no multicast
-//! scouting: a face's hosts find each other by the endpoints in `[[hosts]]`), and per peer
-//! host a [`Link`] that sends frames on one key and receives them on another. Frames that are
-//! garbled, foreign or of another run are counted and dropped here, never handed on.
+//! The Zenoh side of a host: one session per process (peer mode, TLS or TCP as `[hosts_link]`
+//! says, no scouting: a face's hosts find each other by the endpoints in `[[hosts]]`), and per
+//! peer host a [`Link`] that sends frames on one key and receives them on another. Frames that
+//! are garbled, foreign or of another run are counted and dropped here, never handed on.
 
 use std::time::{Duration, Instant};
 
@@ -15,20 +15,27 @@ use zenoh::qos::CongestionControl;
 use zenoh::sample::Sample;
 
 /// A Zenoh session that listens on `listen` and, for a host other than the plant's, connects to
-/// the plant host's endpoint (retried until it answers).
-pub fn open_session(listen: &str, connect: Option<&str>) -> Result<zenoh::Session> {
+/// the plant host's endpoint (retried until it answers), with `settings` (key, JSON5 value:
+/// `security::Security::zenoh_settings`).
+pub fn open_session(
+    listen: &str,
+    connect: Option<&str>,
+    settings: &[(&'static str, String)],
+) -> Result<zenoh::Session> {
     let mut config = zenoh::Config::default();
-    let mut set = |key: &str, json: String| {
+    let mut set = |key: &str, json: &str| {
         config
-            .insert_json5(key, &json)
+            .insert_json5(key, json)
             .map_err(|e| anyhow!("zenoh config `{key}` = {json}: {e}"))
     };
-    set("mode", "\"peer\"".into())?;
-    set("listen/endpoints", format!("[\"{listen}\"]"))?;
+    set("mode", "\"peer\"")?;
+    set("listen/endpoints", &format!("[\"{listen}\"]"))?;
     if let Some(c) = connect {
-        set("connect/endpoints", format!("[\"{c}\"]"))?;
+        set("connect/endpoints", &format!("[\"{c}\"]"))?;
     }
-    set("scouting/multicast/enabled", "false".into())?;
+    for (key, json) in settings {
+        set(key, json)?;
+    }
     zenoh::open(config)
         .wait()
         .map_err(|e| anyhow!("cannot open a Zenoh session listening on {listen}: {e}"))

@@ -50,6 +50,9 @@ pub enum Command {
     /// plan, its bend against the free angle, the load on its node, its status, and the
     /// recent faults (it attaches as a monitor; the face never waits for it).
     Watch(crate::tools::watch::WatchArgs),
+    /// Make a CA and a certificate and key per host for a face across hosts over TLS (a first
+    /// deployment; docs/security.md says how to use the mine's own PKI instead).
+    Certs(crate::tools::certs::CertsArgs),
     /// Print a preset's complete config (TOML): a starting point for a config file.
     Preset {
         /// The preset's name.
@@ -84,6 +87,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Sweep(args) => crate::sweep::run(&args),
         Command::Host(args) => crate::run::host(&args),
         Command::Bench(command) => crate::tools::bench::run(&command),
+        Command::Certs(args) => crate::tools::certs::run(&args),
         Command::Report { dirs } => crate::tools::report::run(&dirs),
         Command::Export(args) => crate::tools::export::run(&args),
         Command::Watch(args) => crate::tools::watch::run(&args),

@@ -2,6 +2,11 @@
 //! host has a name, the Zenoh endpoint it listens on, and the range of supports it runs. The
 //! first host listed runs the plant (`longwall run`); every other joins with `longwall host`.
 //! No `[[hosts]]` means one host: the whole face on the machine of `longwall run`.
+//!
+//! `[hosts_link]` says how the hosts' link is secured (docs/security.md): `tls/` endpoints, a
+//! CA of the face's and a certificate and key per host; or `tcp/` endpoints, said outright with
+//! `transport = "plain-tcp"` unless every host is on loopback (one machine, where iceoryx2's own
+//! files are no better guarded than a loopback socket).
 
 use std::ops::RangeInclusive;
 
@@ -15,14 +20,27 @@ use super::error::{ConfigError, invalid};
 pub struct HostSpec {
     /// What the host is called in logs and errors, and on `longwall host --name`.
     pub name: String,
-    /// The Zenoh endpoint this host listens on, `tcp/<address>:<port>`; the other hosts connect
-    /// to the first host's.
+    /// The Zenoh endpoint this host listens on, `tls/<address>:<port>` (or `tcp/` for plain
+    /// TCP); the other hosts connect to the first host's.
     pub endpoint: String,
     /// First and last support this host runs (inclusive).
     pub supports: [usize; 2],
 }
 
 impl HostSpec {
+    /// The endpoint's address without its transport and port (`10.0.0.2`, `b.face.mine`): what
+    /// the host's certificate must name besides the host.
+    pub fn address(&self) -> &str {
+        let rest = self.endpoint.split_once('/').map_or("", |(_, r)| r);
+        let host = rest.rsplit_once(':').map_or(rest, |(h, _)| h);
+        host.trim_start_matches('[').trim_end_matches(']')
+    }
+
+    /// The endpoint is `tls/`.
+    pub fn is_tls(&self) -> bool {
+        self.endpoint.starts_with("tls/")
+    }
+
     pub fn range(&self) -> RangeInclusive<usize> {
         self.supports[0]..=self.supports[1]
     }
@@ -36,6 +54,104 @@ impl HostSpec {
             .flatten()
             .collect()
     }
+}
+
+/// `[hosts_link]`: how the hosts' link is secured.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct HostsLink {
+    #[serde(default)]
+    pub transport: LinkTransport,
+    /// The face's CA (PEM): every host's certificate must chain to it, and nothing else is
+    /// trusted. A relative path is taken from the config file's folder.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ca_certificate: Option<String>,
+    /// Where each host finds its own `<name>.crt` and `<name>.key` (PEM; `longwall certs` makes
+    /// them). Relative: from the config file's folder.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub certificate_dir: Option<String>,
+}
+
+/// What the link between hosts runs on.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum LinkTransport {
+    /// Mutual TLS: both ends show a certificate of the face's CA naming them; each host may
+    /// publish only on its own keys.
+    #[default]
+    Tls,
+    /// Plain TCP: no authentication, no encryption. Anyone on the network can read every frame
+    /// and, knowing one header, join the face.
+    PlainTcp,
+}
+
+/// Every endpoint on loopback: `127.0.0.0/8`, `::1` or `localhost`.
+fn on_loopback(hosts: &[HostSpec]) -> bool {
+    hosts.iter().all(|h| {
+        let a = h.address();
+        a == "localhost"
+            || a.parse::<std::net::IpAddr>()
+                .is_ok_and(|ip| ip.is_loopback())
+    })
+}
+
+/// The endpoints and `[hosts_link]` agree: TLS with its files, or plain TCP said outright (or
+/// on loopback).
+pub(super) fn check_link(hosts: &[HostSpec], link: Option<&HostsLink>) -> Result<(), ConfigError> {
+    let Some(first) = hosts.first() else {
+        return Ok(());
+    };
+    let tls = first.is_tls();
+    if let Some(i) = hosts.iter().position(|h| h.is_tls() != tls) {
+        return Err(invalid(
+            &format!("hosts[{i}].endpoint"),
+            format!(
+                "`{}` is not of the transport of hosts[0] (`{}`): a face's hosts all speak TLS or all plain TCP",
+                hosts[i].endpoint, first.endpoint
+            ),
+        ));
+    }
+    let transport = link.map(|l| l.transport).unwrap_or_default();
+    if !tls {
+        if transport == LinkTransport::PlainTcp || on_loopback(hosts) {
+            return Ok(());
+        }
+        let i = hosts
+            .iter()
+            .position(|h| !on_loopback(std::slice::from_ref(h)))
+            .unwrap_or(0);
+        return Err(invalid(
+            &format!("hosts[{i}].endpoint"),
+            format!(
+                "`{}` is plain TCP off loopback: anyone on that network can read the face's frames and join it. Use `tls/` endpoints with [hosts_link] ca_certificate and certificate_dir (`longwall certs DIR --hosts ...` makes them), or accept it with `transport = \"plain-tcp\"` in [hosts_link]",
+                hosts[i].endpoint
+            ),
+        ));
+    }
+    if transport == LinkTransport::PlainTcp {
+        return Err(invalid(
+            "hosts_link.transport",
+            "\"plain-tcp\" with `tls/` endpoints: say \"tls\" (or leave it out), or give `tcp/` endpoints",
+        ));
+    }
+    let needs = "the `tls/` endpoints need it (`longwall certs DIR --hosts ...` makes a CA and a certificate per host)";
+    let Some(link) = link else {
+        return Err(invalid(
+            "hosts_link",
+            format!("missing: {needs}; set ca_certificate and certificate_dir"),
+        ));
+    };
+    for (field, value) in [
+        ("hosts_link.ca_certificate", &link.ca_certificate),
+        ("hosts_link.certificate_dir", &link.certificate_dir),
+    ] {
+        if value.as_deref().is_none_or(str::is_empty) {
+            return Err(invalid(field, format!("missing: {needs}")));
+        }
+    }
+    Ok(())
 }
 
 /// A host name is a label in service names and file names: letters, digits, `-` and `_`.
@@ -55,12 +171,17 @@ fn check_name(field: &str, name: &str) -> Result<(), ConfigError> {
     }
 }
 
-/// `tcp/<address>:<port>`, the one transport the build carries.
+/// `tls/<address>:<port>` or `tcp/<address>:<port>`, the transports the build carries.
 fn check_endpoint(field: &str, endpoint: &str) -> Result<(), ConfigError> {
-    let Some(address) = endpoint.strip_prefix("tcp/") else {
+    let Some(address) = endpoint
+        .strip_prefix("tls/")
+        .or_else(|| endpoint.strip_prefix("tcp/"))
+    else {
         return Err(invalid(
             field,
-            format!("`{endpoint}` is not a Zenoh TCP endpoint (`tcp/<address>:<port>`)"),
+            format!(
+                "`{endpoint}` is not a Zenoh TLS or TCP endpoint (`tls/<address>:<port>`, `tcp/<address>:<port>`)"
+            ),
         ));
     };
     let port = address
@@ -72,7 +193,7 @@ fn check_endpoint(field: &str, endpoint: &str) -> Result<(), ConfigError> {
         Some(_) => Ok(()),
         None => Err(invalid(
             field,
-            format!("`{endpoint}` needs an address and a port in 1..=65535 (`tcp/10.0.0.1:7447`)"),
+            format!("`{endpoint}` needs an address and a port in 1..=65535 (`tls/10.0.0.1:7447`)"),
         )),
     }
 }
@@ -159,7 +280,75 @@ mod tests {
                 supports: b,
             },
         ];
+        c.hosts_link = Some(HostsLink {
+            transport: LinkTransport::PlainTcp,
+            ..HostsLink::default()
+        });
         c
+    }
+
+    /// `two_hosts` on `tls/` endpoints with its files.
+    fn two_tls_hosts() -> Config {
+        let mut c = two_hosts([0, 3], [4, 9]);
+        for h in &mut c.hosts {
+            h.endpoint = h.endpoint.replace("tcp/", "tls/");
+        }
+        c.hosts_link = Some(HostsLink {
+            transport: LinkTransport::Tls,
+            ca_certificate: Some("certs/ca.crt".into()),
+            certificate_dir: Some("certs".into()),
+        });
+        c
+    }
+
+    #[test]
+    fn tls_endpoints_need_the_cas_and_the_hosts_files() {
+        let c = two_tls_hosts().validate().expect("valid");
+        assert!(c.hosts.iter().all(HostSpec::is_tls));
+        assert_eq!(c.hosts[1].address(), "10.0.0.2");
+        let mut c = two_tls_hosts();
+        c.hosts_link = None;
+        assert!(refusal(c).contains("`hosts_link`"));
+        for field in ["ca_certificate", "certificate_dir"] {
+            let mut c = two_tls_hosts();
+            if let Some(l) = &mut c.hosts_link {
+                match field {
+                    "ca_certificate" => l.ca_certificate = None,
+                    _ => l.certificate_dir = Some(String::new()),
+                }
+            }
+            assert!(
+                refusal(c).contains(&format!("hosts_link.{field}")),
+                "{field}"
+            );
+        }
+        let mut c = two_tls_hosts();
+        if let Some(l) = &mut c.hosts_link {
+            l.transport = LinkTransport::PlainTcp;
+        }
+        assert!(refusal(c).contains("hosts_link.transport"));
+    }
+
+    #[test]
+    fn plain_tcp_off_loopback_is_refused_unless_said_and_names_the_fix() {
+        let mut c = two_hosts([0, 3], [4, 9]);
+        c.hosts_link = None;
+        let why = refusal(c);
+        assert!(why.contains("hosts[0].endpoint"), "{why}");
+        assert!(why.contains("tls/") && why.contains("plain-tcp"), "{why}");
+        let mut c = two_hosts([0, 3], [4, 9]);
+        c.hosts_link = None;
+        c.hosts[0].endpoint = "tcp/127.0.0.1:7447".into();
+        assert!(refusal(c).contains("hosts[1].endpoint"));
+        let mut c = two_hosts([0, 3], [4, 9]);
+        c.hosts_link = None;
+        c.hosts[0].endpoint = "tcp/127.0.0.1:7447".into();
+        c.hosts[1].endpoint = "tcp/[::1]:7448".into();
+        assert_eq!(c.hosts[1].address(), "::1");
+        c.validate().expect("loopback needs no word");
+        let mut c = two_tls_hosts();
+        c.hosts[1].endpoint = "tcp/10.0.0.2:7447".into();
+        assert!(refusal(c).contains("hosts[1].endpoint"));
     }
 
     fn refusal(c: Config) -> String {

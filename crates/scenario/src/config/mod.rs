@@ -26,7 +26,7 @@ pub use cooperation::{CooperationConfig, CooperationMode};
 pub use economy::{COARSE_STEP_S, EconomyConfig, RestMode, StepMode};
 pub use error::ConfigError;
 pub use faults::FaultSpec;
-pub use hosts::HostSpec;
+pub use hosts::{HostSpec, HostsLink, LinkTransport};
 pub use overrides::{Override, SupportDifferences};
 pub use schema::{Config, SUPPORTS_CEILING};
 pub use sections::{

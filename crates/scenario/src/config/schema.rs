@@ -10,7 +10,7 @@ use super::cooperation::{CooperationConfig, CooperationMode};
 use super::economy::EconomyConfig;
 use super::error::ConfigError;
 use super::faults::FaultSpec;
-use super::hosts::HostSpec;
+use super::hosts::{HostSpec, HostsLink};
 use super::overrides::Override;
 use super::sections::{
     ControllerConfig, ControllerKind, DisturbanceConfig, FaceConfig, Record, RuntimeConfig,
@@ -72,6 +72,10 @@ pub struct Config {
     /// The machines a face spans (absent: one); the first runs the plant.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub hosts: Vec<HostSpec>,
+    /// How the hosts' link is secured: mutual TLS by the face's own CA (`tls/` endpoints), or
+    /// plain TCP said outright; absent: TLS, or plain TCP on loopback only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hosts_link: Option<HostsLink>,
 }
 
 /// Hard upper bound on `face.max_supports`, whatever a config says.

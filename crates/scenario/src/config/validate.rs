@@ -35,8 +35,21 @@ impl Config {
         check_runtime(c)?;
         super::economy::check(&c.economy, c.is_full_scale())?;
         super::hosts::check(&c.hosts, c.face.supports)?;
+        super::hosts::check_link(&c.hosts, c.hosts_link.as_ref())?;
 
-        let canonical = self.to_toml();
+        // Where each host keeps its certificates is its own affair: the hosts of one face
+        // agree on everything else.
+        let canonical = match &self.hosts_link {
+            Some(link) => Config {
+                hosts_link: Some(super::HostsLink {
+                    transport: link.transport,
+                    ..Default::default()
+                }),
+                ..self.clone()
+            }
+            .to_toml(),
+            None => self.to_toml(),
+        };
         let digest = Sha256::digest(canonical.as_bytes());
         let mut first = [0u8; 8];
         first.copy_from_slice(&digest[..8]);

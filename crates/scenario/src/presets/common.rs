@@ -95,5 +95,6 @@ pub(crate) fn base(preset: &str, supports: usize, schedule: Schedule) -> Config 
         overrides: Vec::new(),
         faults: Vec::new(),
         hosts: Vec::new(),
+        hosts_link: None,
     }
 }

@@ -31,6 +31,7 @@ use wire::{CommandSender, Expect, FaceServices, LockstepBlock, Measurement, Meas
 mod handshake;
 
 use crate::link::{Link, LinkCounts, open_session};
+use crate::security::HostSecurity;
 use crate::silence_limit;
 
 pub use runtime::host_args::GatewayArgs;
@@ -62,6 +63,7 @@ struct HostRecord {
 
 #[derive(Debug, Serialize)]
 struct Record {
+    /// `zenoh/tls` or `zenoh/tcp` (`zenoh` when the gateway failed before it knew).
     transport: &'static str,
     hosts: Vec<HostRecord>,
     /// Why the run stopped early, naming the host; None when it ran to the end.
@@ -79,6 +81,7 @@ pub struct Gateway {
     stop: Arc<AtomicBool>,
     out: PathBuf,
     last_generation: u32,
+    transport: &'static str,
     _session: zenoh::Session,
     _services: FaceServices,
 }
@@ -117,7 +120,8 @@ impl Gateway {
                 runtime::realtime::Threads::All,
             );
         }
-        let session = open_session(&config.hosts[0].endpoint, None)?;
+        let mut security = HostSecurity::open(&config, &config.hosts[0])?;
+        let session = open_session(&config.hosts[0].endpoint, None, &security.settings)?;
         let mut remotes = Vec::new();
         for (index, h) in config.hosts.iter().enumerate().skip(1) {
             let range = h.range();
@@ -159,6 +163,7 @@ impl Gateway {
             config,
             expect,
             last_generation: block.generation(),
+            transport: security.transport,
             block,
             measurements,
             remotes,
@@ -167,7 +172,7 @@ impl Gateway {
             _session: session,
             _services: services,
         };
-        if !this.greet_all(deadline)? {
+        if !this.greet_all(deadline, &mut security)? {
             return Ok(None);
         }
         // From here on a frame of another run is refused, as one of another config.
@@ -306,7 +311,7 @@ impl Gateway {
             }
         }
         let record = Record {
-            transport: "zenoh",
+            transport: self.transport,
             hosts: self
                 .remotes
                 .iter_mut()

@@ -83,6 +83,11 @@ impl NetnsPair {
         &self.addresses[Self::index(side)]
     }
 
+    /// The name of `side`'s end of the veth pair (inside its namespace).
+    pub fn veth(&self, side: Side) -> &str {
+        &self.veths[Self::index(side)]
+    }
+
     /// `program args...` to run inside `side`'s namespace (`ip netns exec` execs it, so the
     /// child's pid is the program's).
     pub fn command(&self, side: Side, program: impl AsRef<OsStr>) -> Command {

@@ -1,6 +1,7 @@
 //! `longwall bench hosts`: a face split over two hosts, against the same face on one host in
 //! the same run. Rows: `single` (one host, iceoryx2 only), `loopback` (two hosts on this
-//! machine's loopback), `veth` (two network namespaces joined by a veth pair), `veth+delay`
+//! machine's loopback), `veth` (two network namespaces joined by a veth pair, plain TCP),
+//! `veth+tls` (the same over mutual TLS, certificates made for the run), `veth+delay`
 //! (the same, the agent holding each frame it sends for `--delay-us`: this kernel has no netem
 //! qdisc) and `veth+loss` (the same, with `iptables` dropping `--loss` of the packets into and
 //! out of host b's namespace, below TCP, so that Zenoh's transport retransmits them). Each row:
@@ -28,11 +29,12 @@ pub struct HostsArgs {
     /// Control ticks per row.
     #[arg(long, default_value_t = 3000)]
     pub ticks: u64,
-    /// Rows to measure besides `single`, comma-separated: loopback, veth, veth+delay, veth+loss.
+    /// Rows to measure besides `single`, comma-separated: loopback, veth, veth+tls,
+    /// veth+delay, veth+loss.
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "loopback,veth,veth+delay,veth+loss"
+        default_value = "loopback,veth,veth+tls,veth+delay,veth+loss"
     )]
     pub links: Vec<String>,
     /// The one-way delay of `veth+delay`, µs.
@@ -63,7 +65,7 @@ struct Row {
 }
 
 const DT: f64 = 1e-3;
-const LINKS: [&str; 4] = ["loopback", "veth", "veth+delay", "veth+loss"];
+const LINKS: [&str; 5] = ["loopback", "veth", "veth+tls", "veth+delay", "veth+loss"];
 
 /// Where the two hosts of a row run.
 enum Place<'a> {
@@ -71,18 +73,49 @@ enum Place<'a> {
     Namespaces(&'a NetnsPair),
 }
 
-fn two_host_config(n: usize, ticks: u64, place: &Place<'_>) -> Result<scenario::ValidConfig> {
+/// The two-host face of a row: over TLS with the CA and certificates in `tls` (made here for
+/// the row's addresses), over plain TCP without.
+fn two_host_config(
+    n: usize,
+    ticks: u64,
+    place: &Place<'_>,
+    tls: Option<&Path>,
+) -> Result<scenario::ValidConfig> {
     let mut c = bench_config(n, ticks, DT)?.into_inner();
     let (a, b) = match place {
         Place::Loopback { port } => (
-            format!("tcp/127.0.0.1:{port}"),
-            format!("tcp/127.0.0.1:{}", port + 1),
+            ("127.0.0.1".to_owned(), *port),
+            ("127.0.0.1".to_owned(), port + 1),
         ),
         Place::Namespaces(pair) => (
-            format!("tcp/{}:7447", pair.address(Side::A)),
-            format!("tcp/{}:7447", pair.address(Side::B)),
+            (pair.address(Side::A).to_owned(), 7447),
+            (pair.address(Side::B).to_owned(), 7447),
         ),
     };
+    let scheme = if tls.is_some() { "tls" } else { "tcp" };
+    c.hosts_link = Some(match tls {
+        Some(dir) => {
+            let hosts =
+                [("a", &a.0), ("b", &b.0)].map(|(name, address)| crate::tools::certs::HostName {
+                    name: name.into(),
+                    address: Some(address.clone()),
+                });
+            crate::tools::certs::make(dir, &hosts, 1, false)?;
+            scenario::config::HostsLink {
+                transport: scenario::config::LinkTransport::Tls,
+                ca_certificate: Some(dir.join("ca.crt").display().to_string()),
+                certificate_dir: Some(dir.display().to_string()),
+            }
+        }
+        None => scenario::config::HostsLink {
+            transport: scenario::config::LinkTransport::PlainTcp,
+            ..Default::default()
+        },
+    });
+    let (a, b) = (
+        format!("{scheme}/{}:{}", a.0, a.1),
+        format!("{scheme}/{}:{}", b.0, b.1),
+    );
     c.hosts = vec![
         HostSpec {
             name: "a".into(),
@@ -116,8 +149,10 @@ fn cross_host_row(
     place: &Place<'_>,
     delay_us: u64,
 ) -> Result<(Row, Vec<f64>)> {
-    let config = two_host_config(n, ticks, place)?;
     let tag = link.replace('+', "-");
+    let certs = dir.join(format!("{tag}-certs"));
+    let tls = (link == "veth+tls").then_some(certs.as_path());
+    let config = two_host_config(n, ticks, place, tls)?;
     let path = dir.join(format!("{tag}.toml"));
     runtime::rundir::write_text(dir, &format!("{tag}.toml"), &config.to_toml())?;
     let face = format!("bh{}-{tag}", std::process::id());
@@ -189,7 +224,11 @@ fn cross_host_row(
     Ok((
         Row {
             link: link.to_owned(),
-            transport: "zenoh",
+            transport: if tls.is_some() {
+                "zenoh/tls"
+            } else {
+                "zenoh/tcp"
+            },
             supports: n,
             hosts: 2,
             ticks_per_s: summary.runtime.ticks_per_s,
