@@ -189,6 +189,15 @@ impl TwoHosts {
         assert!(!status.success(), "host b must fail {why}");
     }
 
+    /// Stop child `i` as an operator would, with SIGINT (its agent and supports go with it,
+    /// and the port is free again), and wait for it.
+    fn interrupt(&mut self, i: usize, what: &str) {
+        let _ = std::process::Command::new("kill")
+            .args(["-INT", &self.children[i].id().to_string()])
+            .status();
+        self.wait(i, what);
+    }
+
     fn log(&self, name: &str) -> String {
         std::fs::read_to_string(self.path(&format!("{name}.err"))).unwrap_or_default()
     }
@@ -503,15 +512,34 @@ fn a_host_with_a_certificate_of_another_ca_is_refused_and_named() {
         "host a keeps waiting for the right host b: {}",
         t.log("a")
     );
-    // Stopped as an operator would (its agent goes with it and frees the port).
-    let _ = std::process::Command::new("kill")
-        .args(["-INT", &t.children[wrong].id().to_string()])
-        .status();
-    t.wait(wrong, "the host b of the other CA");
+    t.interrupt(wrong, "the host b of the other CA");
+    // A host b over plain TCP, at the same addresses, gets nothing from the TLS face.
+    let plain = t.path("plain");
+    std::fs::create_dir_all(&plain).expect("dir");
+    let text = std::fs::read_to_string(&t.config).expect("config");
+    let text = text
+        .replace("endpoint = \"tls/", "endpoint = \"tcp/")
+        .replace("transport = \"tls\"", "transport = \"plain-tcp\"");
+    std::fs::write(plain.join("face.toml"), text).expect("plain config");
+    let plain_b = t.start_b_with(&plain.join("face.toml"), &[]);
+    std::thread::sleep(Duration::from_secs(3));
+    let log_b = t.log("b");
+    // Its supports join their local face only once the plant's host has answered.
+    let answered = |log: &str| log.contains("support joined") || log.contains("refused host");
+    assert!(
+        !answered(&log_b),
+        "a plain TCP host must get no answer from a TLS face: {log_b}"
+    );
+    t.interrupt(plain_b, "the plain TCP host b");
     // The right host b joins the face that waited, which runs to its end.
     let b = t.start_b(&["--force"]);
     t.both_succeed(a, b);
     assert_eq!(summary(&t.path("a"))["complete"], true);
+    assert!(
+        answered(&t.log("b")),
+        "the right host was answered: {}",
+        t.log("b")
+    );
     t.assert_clean();
 }
 

@@ -212,6 +212,15 @@ fn a_host_publishes_only_on_its_own_keys_and_plain_tcp_gets_nothing() {
         count(&heard_down, end),
         count(&overheard, end),
     );
+    // The plant's host names the impostor when it tries c's endpoint.
+    let a = Credentials::load(&files(dir, dir, "a"), &hosts[0]).expect("a");
+    let Probe::Refused(why) = a.probe(&hosts[2]) else {
+        panic!("b's certificate on c's endpoint must be refused");
+    };
+    assert!(
+        why.contains("host `c`") && why.contains("common name is `b`, not `c`"),
+        "{why}"
+    );
     assert!(b > 0, "b's own key must pass (the link works): {b}");
     assert!(
         down > 0,
