@@ -10,9 +10,19 @@ mod common;
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
+use std::sync::RwLock;
 use std::time::Duration;
 
 use common::*;
+
+/// The real-time test runs alone: its controller process answers at normal priority, and the
+/// other tests' faces on the same two cores could hold it past its answer timeout.
+static ALONE: RwLock<()> = RwLock::new(());
+
+/// The other tests share the machine with each other, not with the real-time one.
+fn beside_others() -> std::sync::RwLockReadGuard<'static, ()> {
+    ALONE.read().unwrap_or_else(|e| e.into_inner())
+}
 
 fn repo(path: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -137,6 +147,7 @@ fn hash(dir: &Path) -> serde_json::Value {
 
 #[test]
 fn the_python_pi_reproduces_the_built_in_pi_in_sim_and_in_run() {
+    let _shared = beside_others();
     let face = face_name("extpi");
     let channel = face.clone();
     let dir = scratch(&face);
@@ -191,6 +202,7 @@ fn the_python_pi_reproduces_the_built_in_pi_in_sim_and_in_run() {
 
 #[test]
 fn a_python_controller_killed_mid_run_leaves_its_supports_safe_and_the_face_finishes() {
+    let _shared = beside_others();
     let face = face_name("extkill");
     let channel = face.clone();
     let dir = scratch(&face);
@@ -240,6 +252,7 @@ fn a_python_controller_killed_mid_run_leaves_its_supports_safe_and_the_face_fini
 /// face still finishes its push.
 #[test]
 fn in_real_time_a_late_answer_is_a_miss_and_the_support_stays_in_service() {
+    let _alone = ALONE.write().unwrap_or_else(|e| e.into_inner());
     let face = face_name("extlate");
     let channel = face.clone();
     let dir = scratch(&face);
@@ -280,6 +293,7 @@ fn in_real_time_a_late_answer_is_a_miss_and_the_support_stays_in_service() {
 
 #[test]
 fn a_face_whose_controller_process_does_not_answer_is_refused_before_it_starts() {
+    let _shared = beside_others();
     let face = face_name("extnone");
     let channel = face.clone();
     let dir = scratch(&face);

@@ -328,7 +328,11 @@ impl Credentials {
             }
         }
         // TLS 1.3: the server judges this host's certificate after the client's handshake is
-        // done, so its refusal comes as an alert on the first read.
+        // done, so its refusal comes as an alert on the first read, a round trip later (the
+        // wait is short: the face's greeting waits for it).
+        socket
+            .set_read_timeout(Some(Duration::from_millis(200)))
+            .map_err(|e| e.to_string())?;
         match tls.read_tls(&mut socket) {
             Ok(0) => return Err("it closed the link right after the handshake".into()),
             Ok(_) => tls
