@@ -405,3 +405,44 @@ fn economies_that_cannot_apply_are_refused() {
     assert!(!dir.join("run").exists(), "nothing ran");
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// `longwall certs`: a CA and a certificate and key per host, the keys readable by their
+/// owner only; a CA already there is kept unless `--force` says otherwise.
+#[test]
+fn certs_makes_a_ca_and_a_pair_per_host_and_keeps_an_existing_ca() {
+    use std::os::unix::fs::PermissionsExt;
+    let face = face_name("certs");
+    let dir = scratch(&face).join("certs");
+    let d = dir.to_str().expect("utf8");
+    let certs =
+        |extra: &[&str]| run_to_end(&[&["certs", d], extra].concat(), Duration::from_secs(30));
+    let (status, err) = certs(&["--hosts", "a=10.0.0.1,b=10.0.0.2"]);
+    assert!(status.success(), "{err}");
+    for f in ["ca.crt", "ca.key", "a.crt", "a.key", "b.crt", "b.key"] {
+        let meta = std::fs::metadata(dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+        if f.ends_with(".key") {
+            assert_eq!(meta.permissions().mode() & 0o777, 0o600, "{f}");
+        }
+    }
+    let ca = std::fs::read(dir.join("ca.crt")).expect("ca");
+    let (status, err) = certs(&["--hosts", "c"]);
+    assert!(!status.success() && err.contains("--reuse-ca"), "{err}");
+    let (status, err) = certs(&["--hosts", "c=10.0.0.3", "--reuse-ca"]);
+    assert!(status.success(), "{err}");
+    assert_eq!(
+        std::fs::read(dir.join("ca.crt")).expect("ca"),
+        ca,
+        "the same CA"
+    );
+    assert!(dir.join("c.crt").exists());
+    let (status, err) = certs(&["--hosts", "a", "--force"]);
+    assert!(status.success(), "{err}");
+    assert_ne!(
+        std::fs::read(dir.join("ca.crt")).expect("ca"),
+        ca,
+        "a new CA"
+    );
+    let (status, err) = certs(&["--hosts", "a b"]);
+    assert!(!status.success() && err.contains("`a b`"), "{err}");
+    let _ = std::fs::remove_dir_all(dir.parent().expect("scratch"));
+}

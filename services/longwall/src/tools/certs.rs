@@ -32,6 +32,9 @@ pub struct CertsArgs {
     /// added to a running deployment.
     #[arg(long)]
     pub reuse_ca: bool,
+    /// Replace a CA already in DIR (every host's certificate must then be made anew).
+    #[arg(long, conflicts_with = "reuse_ca")]
+    pub force: bool,
 }
 
 /// One host to certify.
@@ -88,6 +91,12 @@ pub fn run(args: &CertsArgs) -> Result<std::process::ExitCode> {
             .map(|h| HostName::parse(h))
             .collect::<Result<Vec<_>>>()?,
     };
+    if !args.reuse_ca && !args.force && args.dir.join("ca.key").exists() {
+        bail!(
+            "{} already holds a CA (ca.key): --reuse-ca signs with it, --force replaces it (and with it every host's trust)",
+            args.dir.display()
+        );
+    }
     make(&args.dir, &hosts, args.days, args.reuse_ca)?;
     for h in &hosts {
         println!(
