@@ -27,6 +27,20 @@ install_common() {
   [ -f /etc/longwall/longwall.env ] || install -m 0644 "$here/longwall.env" /etc/longwall/longwall.env
 }
 
+# On a TLS face, host $2's key (in [hosts_link] certificate_dir of the installed config $1)
+# readable by the face's user only: `longwall certs` writes it 0600 for whoever ran it.
+own_key() {
+  local dir
+  dir=$("$bin/longwall" sim "$1" --print-config | awk -F ' = ' '/^certificate_dir = / {gsub(/"/, "", $2); print $2}')
+  [ -n "$dir" ] || return 0
+  if [ -f "$dir/$2.key" ]; then
+    chown longwall:longwall "$dir/$2.key"
+    chmod 0600 "$dir/$2.key"
+  else
+    echo "install.sh: no key $dir/$2.key yet: put this host's $2.crt and $2.key there (\`longwall certs\` makes them; docs/security.md) and run install.sh again" >&2
+  fi
+}
+
 # The config's [[hosts]] in their order, as the binaries resolve it: "name first last" per host.
 hosts_of() {
   "$bin/longwall" sim "$1" --print-config | awk '
@@ -51,6 +65,7 @@ if [ "${1:-}" = --host ]; then
     exit 1
   fi
   install_common "$config"
+  own_key /etc/longwall/face.toml "$name"
   install -m 0644 "$here/longwall-host@.service" /etc/systemd/system/
   systemctl daemon-reload
   systemctl enable "longwall-host@$name.service"
@@ -77,6 +92,7 @@ if [ -n "$plant_host" ]; then
   gateway=longwall-gateway.service
 fi
 install_common "$config"
+[ -z "$gateway" ] || own_key /etc/longwall/face.toml "$(hosts_of "$config" | head -n 1 | cut -d ' ' -f 1)"
 install -d /etc/systemd/system/longwall-face.target.wants
 install -m 0644 "$here"/longwall-plant.service "$here"/longwall-support@.service "$here"/longwall-gateway.service "$here"/longwall-face.target /etc/systemd/system/
 ln -sf /etc/systemd/system/longwall-plant.service /etc/systemd/system/longwall-face.target.wants/
