@@ -52,8 +52,20 @@ fn ca(dir: &Path) -> Issuer<'static, KeyPair> {
 /// `name`.crt and .key in `dir`, with common name `cn`, naming `cn` and 127.0.0.1, signed by
 /// `ca`, valid until `days` from now (negative: expired).
 fn certify(dir: &Path, name: &str, cn: &str, ca: &Issuer<'_, KeyPair>, days: i64) {
+    certify_at(dir, name, cn, "127.0.0.1", ca, days);
+}
+
+/// [`certify`] naming `address` rather than 127.0.0.1.
+fn certify_at(
+    dir: &Path,
+    name: &str,
+    cn: &str,
+    address: &str,
+    ca: &Issuer<'_, KeyPair>,
+    days: i64,
+) {
     let mut params =
-        CertificateParams::new(vec![cn.to_owned(), "127.0.0.1".to_owned()]).expect("params");
+        CertificateParams::new(vec![cn.to_owned(), address.to_owned()]).expect("params");
     params.distinguished_name = DistinguishedName::new();
     params.distinguished_name.push(DnType::CommonName, cn);
     params.extended_key_usages = vec![
@@ -261,4 +273,135 @@ fn a_peer_of_another_ca_is_named_by_the_trial_handshake() {
     std::thread::sleep(Duration::from_millis(200));
     let _right = session(&hosts, files(dir, dir, "b"), &hosts[1].endpoint, None);
     assert_eq!(a.probe(&hosts[1]), Probe::Accepted);
+}
+
+/// What the two roles of the namespace test share: the certificates' folder and the hosts.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Roles {
+    dir: PathBuf,
+    hosts: Vec<HostSpec>,
+}
+
+const ROLES: &str = "LONGWALL_TLS_ROLES";
+
+impl Roles {
+    fn from_env() -> Self {
+        let text = std::env::var(ROLES).unwrap_or_else(|_| {
+            panic!("a role of the namespace test: run by it, with {ROLES} set")
+        });
+        serde_json::from_str(&text).expect("roles")
+    }
+}
+
+/// This test binary's ignored test `role`, run in `side`'s namespace with `roles`.
+fn start_role(
+    pair: &longwall::tools::netns::NetnsPair,
+    side: longwall::tools::netns::Side,
+    role: &str,
+    roles: &Roles,
+) -> std::process::Child {
+    pair.command(side, std::env::current_exe().expect("this test binary"))
+        .args([
+            "--ignored",
+            "--exact",
+            role,
+            "--nocapture",
+            "--test-threads",
+            "1",
+        ])
+        .env(ROLES, serde_json::to_string(roles).expect("json"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::inherit())
+        .spawn()
+        .expect("spawn a role")
+}
+
+/// The plant's host a: how many frames it received on host b's key and on host c's.
+#[test]
+#[ignore = "a role of across_two_namespaces_another_hosts_certificate_cannot_publish_as_a_third"]
+fn role_plant() {
+    let roles = Roles::from_env();
+    let (dir, hosts) = (&roles.dir, &roles.hosts);
+    let plant = session(hosts, files(dir, dir, "a"), &hosts[0].endpoint, None);
+    let up = |h: &str| key("netns", h, Direction::Up);
+    let as_b = plant.declare_subscriber(up("b")).wait().expect("sub");
+    let as_c = plant.declare_subscriber(up("c")).wait().expect("sub");
+    let until = Instant::now() + Duration::from_secs(6);
+    let (b, c) = (count(&as_b, until), count(&as_c, until));
+    println!("received b={b} c={c}");
+}
+
+/// Host b's certificate on host c's endpoint, publishing as b and as c.
+#[test]
+#[ignore = "a role of across_two_namespaces_another_hosts_certificate_cannot_publish_as_a_third"]
+fn role_impostor() {
+    let roles = Roles::from_env();
+    let (dir, hosts) = (&roles.dir, &roles.hosts);
+    let impostor = session(
+        hosts,
+        files(dir, dir, "b"),
+        &hosts[2].endpoint,
+        Some(&hosts[0].endpoint),
+    );
+    let until = Instant::now() + Duration::from_secs(5);
+    while Instant::now() < until {
+        for h in ["b", "c"] {
+            impostor
+                .put(key("netns", h, Direction::Up), vec![1u8; 8])
+                .wait()
+                .expect("put");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn across_two_namespaces_another_hosts_certificate_cannot_publish_as_a_third() {
+    use longwall::tools::netns::{NetnsPair, Side};
+    let pid = std::process::id();
+    let pair = match NetnsPair::create(&format!("lt{}", pid % 100_000), 198, (pid % 250) as u8) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("SKIPPED: network namespaces cannot be made here ({e:#})");
+            return;
+        }
+    };
+    let scratch = Scratch::new("netns");
+    let dir = scratch.0.clone();
+    let face_ca = ca(&dir);
+    let (a, b) = (pair.address(Side::A), pair.address(Side::B));
+    certify_at(&dir, "a", "a", a, &face_ca, 30);
+    certify_at(&dir, "b", "b", b, &face_ca, 30);
+    let hosts: Vec<HostSpec> = [("a", a, 7447), ("b", b, 7447), ("c", b, 7448)]
+        .iter()
+        .enumerate()
+        .map(|(i, (name, address, port))| HostSpec {
+            name: (*name).into(),
+            endpoint: format!("tls/{address}:{port}"),
+            supports: [2 * i, 2 * i + 1],
+        })
+        .collect();
+    let roles = Roles { dir, hosts };
+    let plant = start_role(&pair, Side::A, "role_plant", &roles);
+    std::thread::sleep(Duration::from_millis(500));
+    let mut impostor = start_role(&pair, Side::B, "role_impostor", &roles);
+    let out = plant.wait_with_output().expect("plant");
+    let _ = impostor.kill();
+    let _ = impostor.wait();
+    let said = String::from_utf8_lossy(&out.stdout);
+    let line = said
+        .lines()
+        // libtest writes `test role_plant ... ` before what the test prints.
+        .find_map(|l| l.split_once("received ").map(|(_, counts)| counts))
+        .unwrap_or_else(|| panic!("the plant's role said nothing: {said}"));
+    let counts: Vec<usize> = line
+        .split(' ')
+        .filter_map(|kv| kv.split_once('=')?.1.parse().ok())
+        .collect();
+    assert_eq!(counts.len(), 2, "{line}");
+    assert!(counts[0] > 0, "b's own key must pass over the veth: {line}");
+    assert_eq!(
+        counts[1], 0,
+        "b's certificate must not publish as host c: {line}"
+    );
 }
