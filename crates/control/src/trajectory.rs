@@ -120,6 +120,7 @@ impl Trajectory {
     }
 
     /// A push's (origin, stroke, start, duration), whatever its profile; None for the sine.
+    #[inline]
     fn push_span(&self) -> Option<(f64, f64, f64, f64)> {
         match *self {
             Self::Sine { .. } => None,
@@ -223,6 +224,7 @@ impl Trajectory {
     /// The planned position at `t_s`, m: `sample(t_s).position_m` to the bit, without the
     /// derivatives (a face's recorder asks it of every support every tick, and most of them
     /// are before or after their push).
+    #[inline]
     pub fn position_m(&self, t_s: f64) -> f64 {
         match *self {
             Self::Push {
@@ -251,6 +253,7 @@ impl Trajectory {
     }
 
     /// Whether the support is pushing at `t_s` (the activity flag of the cooperative law).
+    #[inline]
     pub fn is_active(&self, t_s: f64) -> bool {
         self.push_span()
             .is_none_or(|(_, _, start_s, duration_s)| t_s >= start_s && t_s <= start_s + duration_s)
@@ -290,6 +293,7 @@ impl Trajectory {
     }
 
     /// The position held after the trajectory ends (None if it never ends).
+    #[inline]
     pub fn final_position_m(&self) -> Option<f64> {
         self.push_span()
             .map(|(origin_m, stroke_m, ..)| origin_m + stroke_m)

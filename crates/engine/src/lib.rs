@@ -219,7 +219,13 @@ impl Engine {
             shears.note_force(self.recorder.peak_coupling_force_n());
         }
         for (j, report) in self.out.reports.iter().enumerate() {
-            note_into(&mut self.faults, tick, j, *report);
+            if report.neighbour_stale || report.newly_degraded.is_some() || report.recovered {
+                note_into(&mut self.faults, tick, j, *report);
+            }
+            if report.stall.is_none() && !report.left_behind {
+                // Most supports of a long face, most ticks: nothing more to note.
+                continue;
+            }
             let event = scenario::summary::Stalled {
                 support: j,
                 tick,

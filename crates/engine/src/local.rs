@@ -21,6 +21,8 @@ enum Drivers {
         /// This tick, per support: asleep before and after its step (its output and report
         /// stand as they were, but for the plan time).
         dozing: Vec<bool>,
+        /// `dozing` of the tick before.
+        dozed: Vec<bool>,
     },
     OpenLoop(InputTable),
 }
@@ -59,6 +61,7 @@ impl LocalSupports {
                     .collect::<Result<_, EngineError>>()?,
                 published: vec![None; n],
                 dozing: vec![false; n],
+                dozed: vec![false; n],
                 order: (0..n).collect(),
             },
         };
@@ -118,10 +121,24 @@ impl Supports for LocalSupports {
                 published,
                 order,
                 dozing,
+                dozed,
             } => {
+                dozed.copy_from_slice(dozing);
+                let n = dozed.len();
                 // Every support steps on what its neighbours published the tick before; what
                 // it publishes now is read next tick.
                 for &j in order.iter() {
+                    let beside_dozers = (j == 0 || dozed[j - 1]) && (j + 1 >= n || dozed[j + 1]);
+                    if dozed[j]
+                        && beside_dozers
+                        && logic[j].stays_asleep(input.t_s, input.measurements[j])
+                    {
+                        // Most of a long face between pushes: the dozing tick below, without
+                        // the step (`SupportLogic::stays_asleep` says why it is the same).
+                        out.reports[j].governor.plan_time_s = Some(input.t_s);
+                        dozing[j] = true;
+                        continue;
+                    }
                     let neighbours = [
                         j.checked_sub(1).and_then(|i| published[i]),
                         published.get(j + 1).copied().flatten(),

@@ -10,8 +10,10 @@
 //! gone around, loaded, bent past half the free angle, or behind on its plan. What it misses is
 //! its observer's view of a ram that holds still; it reanchors on waking.
 
-use control::governor::PanLoad;
-use control::{ControlOutput, NeighbourEstimate};
+use control::governor::{GovernorReport, PanLoad};
+use control::{ControlOutput, NeighbourEstimate, Trajectory};
+
+use crate::support_io::StepReport;
 
 /// When a support may sleep.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -81,5 +83,34 @@ impl Asleep {
     /// The reading still says the ram holds where it fell asleep.
     pub(crate) fn holds(&self, rule: &SleepRule, measured_m: f64) -> bool {
         (measured_m - self.anchor_m).abs() < rule.band_m
+    }
+
+    /// What is left to check of a support that dozed last tick beside dozing neighbours
+    /// (`SupportLogic::stays_asleep`): its plan still idle over this tick, its reading held.
+    pub(crate) fn stays(
+        &self,
+        rule: &SleepRule,
+        plan: &Trajectory,
+        t_s: f64,
+        measured_m: f64,
+    ) -> bool {
+        !plan.is_active(t_s) && !plan.is_active(t_s + rule.dt_s) && self.holds(rule, measured_m)
+    }
+}
+
+/// What a support reports on a tick asleep (or while its shield advances): its governor at
+/// full progress on its own plan's time, its bend as it last estimated it.
+pub(crate) fn report(t_s: f64, bend_rad: Option<f64>, out_of_service: bool) -> StepReport {
+    StepReport {
+        governor: GovernorReport {
+            bend_rad,
+            holding: false,
+            plan_time_s: Some(t_s),
+            load: PanLoad::Light,
+            dragging: false,
+            yielding: false,
+            out_of_service,
+        },
+        ..StepReport::default()
     }
 }

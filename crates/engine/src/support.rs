@@ -25,7 +25,8 @@ const MOVING_GAP_TICKS: u32 = 5;
 #[derive(Debug, Clone)]
 pub struct SupportLogic {
     support: usize,
-    controller: AnyController,
+    /// Boxed, as `renew` is: an asleep support reads neither, the rest stays close together.
+    controller: Box<AnyController>,
     watch: SensorWatch,
     governor: Governor,
     /// Which neighbours there are (previous, next).
@@ -45,7 +46,7 @@ pub struct SupportLogic {
     /// The face computer's correction of the next push, m (`alignment.mode = "offsets"`).
     alignment_m: f64,
     /// What a new pass builds its governor, watch and stall watch from.
-    renew: Renew,
+    renew: Box<Renew>,
 }
 
 impl SupportLogic {
@@ -53,13 +54,13 @@ impl SupportLogic {
         let plan = config.trajectory(support);
         let n = config.face.supports;
         let shields = ShieldRule::of(config, support).map(|r| (r, ShieldCycle::new()));
-        let renew = Renew::of(config);
+        let renew = Box::new(Renew::of(config));
         Self {
             shields,
             alignment_m: 0.0,
             renew,
             support,
-            controller,
+            controller: Box::new(controller),
             watch: SensorWatch::new(
                 config.controller.sensor_watch,
                 plan,
@@ -342,7 +343,7 @@ impl SupportLogic {
     /// The pass's push is over: today's practice has ended it, or the reference has reached
     /// the plan's end.
     fn push_done(&self) -> bool {
-        match &self.controller {
+        match &*self.controller {
             AnyController::TargetStroke(ts) => !matches!(
                 ts.phase(),
                 control::PushPhase::Waiting | control::PushPhase::Pushing
@@ -377,7 +378,17 @@ impl SupportLogic {
             .practice(self.support, plan, pass)
             .filter(|_| new_practice)
         {
-            self.controller = AnyController::TargetStroke(practice);
+            *self.controller = AnyController::TargetStroke(practice);
+        }
+    }
+
+    /// Whether [`Self::step`] would leave it asleep, after a tick it dozed through beside dozing
+    /// neighbours: all it reads stands but its plan's clock and its reading (`sim` takes this
+    /// shortcut, a support process the full step). Not with shields, whose cycle has a clock.
+    pub fn stays_asleep(&self, t_s: f64, stroke_m: f64) -> bool {
+        match (self.sleep, self.asleep, &self.shields) {
+            (Some(rule), Some(a), None) => a.stays(&rule, self.governor.plan(), t_s, stroke_m),
+            _ => false,
         }
     }
 
@@ -420,24 +431,11 @@ impl SupportLogic {
         None
     }
 
-    /// A tick asleep: the idle output as it stood, and its governor at full progress on its
-    /// own plan's time.
+    /// A tick asleep: the idle output as it stood, its report held ([`crate::sleep::report`]).
     fn asleep_step(&self, t_s: f64) -> (ControlOutput, StepReport) {
-        (
-            self.last_output,
-            StepReport {
-                governor: GovernorReport {
-                    bend_rad: self.last_bend,
-                    holding: false,
-                    plan_time_s: Some(t_s),
-                    load: control::governor::PanLoad::Light,
-                    dragging: false,
-                    yielding: false,
-                    // A failed controller stays out of service through a shield's advance.
-                    out_of_service: self.controller.failure().is_some(),
-                },
-                ..StepReport::default()
-            },
-        )
+        // A failed controller stays out of service through a shield's advance.
+        let out_of_service = self.controller.failure().is_some();
+        let report = crate::sleep::report(t_s, self.last_bend, out_of_service);
+        (self.last_output, report)
     }
 }

@@ -49,6 +49,17 @@ impl Waveform {
             && self.phase_rad.is_finite()
     }
 
+    /// Its value and rate at every t ≥ 0, when they are one pair of numbers to the bit: a
+    /// wave of no frequency (ω = ±0 makes ω·t a zero of ω's sign for every t ≥ 0, so the
+    /// argument is the same number at each). A face's load is steady unless it is made to
+    /// vary, and a steady one needs no trigonometry after the first.
+    pub fn steady(&self) -> Option<Steady> {
+        (self.omega_rad_s == 0.0).then(|| Steady {
+            value: self.value(0.0),
+            rate: self.rate(0.0),
+        })
+    }
+
     /// A phasor at `t_s` that advances by `step_s` per [`Phasor::advance`].
     pub fn phasor(&self, t_s: f64, step_s: f64) -> Phasor {
         let (rot_sin, rot_cos) = (self.omega_rad_s * step_s).sin_cos();
@@ -71,6 +82,13 @@ impl Waveform {
         phasor.sin = sin;
         phasor.cos = cos;
     }
+}
+
+/// A steady [`Waveform`]'s value and rate ([`Waveform::steady`]), for t ≥ 0.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Steady {
+    pub value: f64,
+    pub rate: f64,
 }
 
 /// A [`Waveform`] sampled on a uniform time grid by rotation.
@@ -112,6 +130,15 @@ pub struct CylinderDisturbance {
 }
 
 impl CylinderDisturbance {
+    /// The three channels, in the order force, Δ1, Δ2.
+    pub fn channels(&self) -> [Waveform; 3] {
+        [
+            self.force_n,
+            self.cap_uncertainty_pa_s,
+            self.rod_uncertainty_pa_s,
+        ]
+    }
+
     /// Section 4.1: F_d = 1000 sin(0.2πt) N, Δ1 = Δ2 = 100 sin(t) Pa/s.
     pub fn paper_sine() -> Self {
         Self {
@@ -131,6 +158,55 @@ impl CylinderDisturbance {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Waves of no frequency, signed zeros among them: what `steady` and a face that skips
+    /// their restarts rely on.
+    fn steady_waves() -> Vec<Waveform> {
+        let mut waves = Vec::new();
+        for omega_rad_s in [0.0, -0.0] {
+            for phase_rad in [0.0, -0.0, 0.4, -2.5] {
+                for (offset, amplitude) in [(0.0, 0.0), (-0.0, 0.0), (3.0, 1000.0), (0.0, -7.0)] {
+                    waves.push(Waveform {
+                        offset,
+                        amplitude,
+                        omega_rad_s,
+                        phase_rad,
+                    });
+                }
+            }
+        }
+        waves
+    }
+
+    #[test]
+    fn a_steady_wave_has_the_same_value_and_rate_at_every_time_to_the_bit() {
+        let times = [0.0, 1e-3, 0.5, 17.25, 1789.499, 1e6];
+        for w in steady_waves() {
+            let steady = w.steady().expect("no frequency: steady");
+            for t in times {
+                assert_eq!(steady.value.to_bits(), w.value(t).to_bits(), "{w:?} at {t}");
+                assert_eq!(steady.rate.to_bits(), w.rate(t).to_bits(), "{w:?} at {t}");
+            }
+        }
+        assert_eq!(Waveform::sine(1.0, 1e-9).steady(), None);
+    }
+
+    #[test]
+    fn a_steady_waves_phasor_stands_still_as_it_advances() {
+        for w in steady_waves() {
+            let made = w.phasor(0.0, 5e-5);
+            let mut p = made;
+            for k in 1..=20_000u32 {
+                p.advance();
+                let mut restarted = p;
+                w.restart(&mut restarted, f64::from(k) * 5e-5);
+                for (a, b) in [(p.sin, restarted.sin), (p.cos, restarted.cos)] {
+                    assert_eq!(a.to_bits(), b.to_bits(), "{w:?} after {k} steps");
+                }
+                assert_eq!(p.value().to_bits(), made.value().to_bits());
+            }
+        }
+    }
 
     #[test]
     fn phasor_tracks_the_exact_waveform_over_a_tick() {

@@ -11,7 +11,7 @@
 use crate::chain::ChainParams;
 use crate::coupling::CouplingParams;
 use crate::cylinder::{CylinderLoad, CylinderParams, CylinderRates, CylinderState};
-use crate::disturbance::{CylinderDisturbance, Phasor};
+use crate::disturbance::{CylinderDisturbance, Phasor, Steady};
 use crate::rest::{RestParams, RestWatch};
 use crate::shield::{ShieldParams, Shields};
 use crate::stage::{self, AuxRates, Model};
@@ -49,6 +49,9 @@ pub enum FaceError {
 pub struct Face {
     pub(crate) model: Model,
     pub(crate) disturbances: Vec<CylinderDisturbance>,
+    /// Per cylinder, each channel's value and rate where they are the same at every t ≥ 0
+    /// ([`Waveform::steady`]; in the order force, Δ1, Δ2).
+    pub(crate) steady: Vec<[Option<Steady>; 3]>,
     state: FaceState,
     dt_control_s: f64,
     substeps: u32,
@@ -128,6 +131,10 @@ impl Face {
         };
         Ok(Self {
             model: Model::new(params, coupling),
+            steady: disturbances
+                .iter()
+                .map(|d| d.channels().map(|w| w.steady()))
+                .collect(),
             disturbances,
             state: FaceState {
                 cylinders: initial,
@@ -323,6 +330,7 @@ impl Face {
         let Self {
             model,
             disturbances,
+            steady,
             state,
             scratch,
             rest,
@@ -357,12 +365,7 @@ impl Face {
             }
             None => every,
         };
-        for &i in awake {
-            let (p, d) = (&mut phasors[i], &disturbances[i]);
-            d.force_n.restart(&mut p[0], t_k_s);
-            d.cap_uncertainty_pa_s.restart(&mut p[1], t_k_s);
-            d.rod_uncertainty_pa_s.restart(&mut p[2], t_k_s);
-        }
+        stage::restart_phasors(awake, disturbances, steady, phasors, t_k_s);
         let [k1, k2, k3, k4] = k;
         let [a1, a2, a3, a4] = k_aux;
         let on_off = !state.pilots.is_empty();

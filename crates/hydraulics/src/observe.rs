@@ -169,7 +169,11 @@ impl Face {
     ) -> f64 {
         let p = &self.model.params[i];
         let s = &state.cylinders[i];
-        let mut force_rate = self.disturbances[i].force_n.rate(t_s) - coupling_rate;
+        let force_rate_n_s = match self.steady[i][0] {
+            Some(steady) if t_s >= 0.0 => steady.rate,
+            _ => self.disturbances[i].force_n.rate(t_s),
+        };
+        let mut force_rate = force_rate_n_s - coupling_rate;
         if let Some(res) = self.model.parts.resistance.get(i) {
             force_rate -= res.force_rate_n_s(
                 s.velocity_mps,
@@ -222,11 +226,11 @@ impl Face {
         // reads at every node: a held ram's is 0.
         accelerations.fill(0.0);
         for &i in awake {
-            let d = &self.disturbances[i];
+            let [force_n, cap_uncertainty_pa_s, rod_uncertainty_pa_s] = self.channel_values(i, t_s);
             loads[i] = CylinderLoad {
-                force_n: d.force_n.value(t_s),
-                cap_uncertainty_pa_s: d.cap_uncertainty_pa_s.value(t_s),
-                rod_uncertainty_pa_s: d.rod_uncertainty_pa_s.value(t_s),
+                force_n,
+                cap_uncertainty_pa_s,
+                rod_uncertainty_pa_s,
             };
             commands[i] = state.spool_target_v(i, commands_v[i]);
         }
@@ -285,6 +289,18 @@ impl Face {
                 joint_angle_rad: bend,
             };
         }
+    }
+}
+
+impl Face {
+    /// Cylinder i's three disturbance values at `t_s` (force, Δ1, Δ2), a steady channel's
+    /// without its sine.
+    fn channel_values(&self, i: usize, t_s: f64) -> [f64; 3] {
+        let waves = self.disturbances[i].channels();
+        std::array::from_fn(|c| match self.steady[i][c] {
+            Some(steady) if t_s >= 0.0 => steady.value,
+            _ => waves[c].value(t_s),
+        })
     }
 }
 

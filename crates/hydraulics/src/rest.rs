@@ -51,6 +51,9 @@ pub(crate) struct RestWatch {
     quiet_ticks: Vec<u32>,
     /// The rams the step integrates, in order.
     awake: Vec<usize>,
+    /// This tick, per node: its connector is bent little enough for its neighbours to rest
+    /// (each joint judged once, not once for each of the three rams beside it).
+    joint_free: Vec<bool>,
 }
 
 impl RestWatch {
@@ -60,6 +63,7 @@ impl RestWatch {
             dwell_ticks: (params.dwell_s / dt_control_s).ceil() as u32,
             quiet_ticks: vec![0; n],
             awake: (0..n).collect(),
+            joint_free: vec![true; n],
         }
     }
 
@@ -111,10 +115,13 @@ impl RestWatch {
         let nodes = pans.unwrap_or(&state.cylinders);
         // The largest second difference of the pan line a free joint may have, m.
         let bound = chain.map(|c| self.params.joint_share * c.joint_limit_rad() * c.pan_length_m);
+        if let Some(b) = bound {
+            mark_free_joints(nodes, b, &mut self.joint_free);
+        }
         for (i, &command_v) in commands_v.iter().enumerate() {
             let at_rest = valve_closed(valve, command_v, state, i)
                 && state.cylinders[i].velocity_mps.abs() < self.params.speed_mps
-                && bound.is_none_or(|b| joints_free(nodes, i, b));
+                && (bound.is_none() || joints_free(&self.joint_free, i));
             self.quiet_ticks[i] = if at_rest {
                 self.quiet_ticks[i].saturating_add(1)
             } else {
@@ -156,13 +163,20 @@ fn valve_closed(valve: &ValveParams, command_v: f64, state: &FaceState, i: usize
     valve.effective_opening_v(spool) == 0.0
 }
 
-/// Every connector at node i (the joints at i−1, i and i+1) has a second difference of the
-/// pan line below `bound` (the share of the free angle times the pan length).
-fn joints_free(nodes: &[CylinderState], i: usize, bound: f64) -> bool {
-    let y = |j: usize| nodes[j].position_m;
-    let n = nodes.len();
-    (i.saturating_sub(1).max(1)..=(i + 1).min(n.saturating_sub(2)))
-        .all(|j| ((y(j + 1) - y(j)) - (y(j) - y(j - 1))).abs() < bound)
+/// `free[j]`: the joint at inner node j has a second difference of the pan line below
+/// `bound` (the share of the free angle times the pan length); the end nodes have none.
+fn mark_free_joints(nodes: &[CylinderState], bound: f64, free: &mut Vec<bool>) {
+    free.resize(nodes.len(), true);
+    for (f, w) in free[1..].iter_mut().zip(nodes.windows(3)) {
+        let [a, b, c] = [0, 1, 2].map(|k| w[k].position_m);
+        *f = ((c - b) - (b - a)).abs() < bound;
+    }
+}
+
+/// Every connector at node i (the joints at i−1, i and i+1) is free ([`mark_free_joints`]).
+fn joints_free(free: &[bool], i: usize) -> bool {
+    let n = free.len();
+    (i.saturating_sub(1).max(1)..=(i + 1).min(n.saturating_sub(2))).all(|j| free[j])
 }
 
 #[cfg(test)]

@@ -13,7 +13,7 @@
 
 use crate::coupling::CouplingParams;
 use crate::cylinder::{CylinderLoad, CylinderParams, CylinderRates, CylinderState};
-use crate::disturbance::Phasor;
+use crate::disturbance::{CylinderDisturbance, Phasor, Steady};
 use crate::shield::Shields;
 use crate::state::{AuxState, FaceState, PlantParts};
 
@@ -275,6 +275,26 @@ pub(crate) fn sample_loads(awake: &[usize], phasors: &[[Phasor; 3]], loads: &mut
             cap_uncertainty_pa_s: p[1].value(),
             rod_uncertainty_pa_s: p[2].value(),
         };
+    }
+}
+
+/// Each awake cylinder's phasors at the tick's start `t_s`. A steady channel's stands where
+/// it was made at t = 0: its rotation (sin ±0, cos 1) leaves its sine and cosine as they are,
+/// to the bit, so it needs no `sin_cos`.
+pub(crate) fn restart_phasors(
+    awake: &[usize],
+    disturbances: &[CylinderDisturbance],
+    steady: &[[Option<Steady>; 3]],
+    phasors: &mut [[Phasor; 3]],
+    t_s: f64,
+) {
+    for &i in awake {
+        let waves = disturbances[i].channels();
+        for ((wave, p), steady) in waves.iter().zip(&mut phasors[i]).zip(&steady[i]) {
+            if steady.is_none() || t_s < 0.0 {
+                wave.restart(p, t_s);
+            }
+        }
     }
 }
 

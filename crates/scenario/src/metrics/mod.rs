@@ -210,7 +210,18 @@ impl Metrics {
     pub fn record(&mut self, rows: &[TraceRow], saturated: &[bool]) {
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         let mut peak_n: f64 = 0.0;
+        // The plan's part (the largest bend, anyone not yet at the plan's end) is taken in
+        // the same pass over the rows: a long face's rows are read once per tick.
+        let (mut bend, mut outside): (f64, bool) = (0.0, false);
         for (j, r) in rows.iter().enumerate() {
+            if let Some(plan) = &self.plan
+                && let Some(traj) = plan.trajectories.get(j)
+            {
+                bend = bend.max(r.theta_deg.abs());
+                outside |= traj
+                    .final_position_m()
+                    .is_none_or(|end| (r.y_m - end).abs() > plan.pass_tolerance_m);
+            }
             let acc = &mut self.supports[j];
             let (t0, t1) = self.windows[j];
             if r.t_s >= t0 && r.t_s <= t1 {
@@ -250,14 +261,6 @@ impl Metrics {
             self.face.straightness_max_mm = self.face.straightness_max_mm.max((hi - lo) * 1e3);
         }
         if let Some(plan) = &self.plan {
-            let mut bend: f64 = 0.0;
-            let mut outside = false;
-            for (r, traj) in rows.iter().zip(&plan.trajectories) {
-                bend = bend.max(r.theta_deg.abs());
-                outside |= traj
-                    .final_position_m()
-                    .is_none_or(|end| (r.y_m - end).abs() > plan.pass_tolerance_m);
-            }
             self.face.max_joint_angle_deg = self.face.max_joint_angle_deg.max(bend);
             if plan.joint_limit_deg.is_some_and(|limit| bend >= limit) {
                 self.stop_ticks += 1;
