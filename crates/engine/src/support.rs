@@ -237,6 +237,7 @@ impl SupportLogic {
                 out_of_service: n.out_of_service,
             })
         });
+        self.governor.note_own_stall(self.stall.is_stalled());
         let shaped = self.governor.step(t_s, own, views, self.neighbours_exist);
         self.last_bend = shaped.bend_rad;
         let mut out = match now {

@@ -359,3 +359,51 @@ fn a_stall_dragged_within_the_share_ends_no_worse_than_without_cooperation() {
     );
     assert!(dragged.max_coupling_force_n <= 0.2 * 2e6, "{dragged:?}");
 }
+
+/// Fourteen supports, two neighbours (6 and 7) each under 589 kN more than its 340 kN push can
+/// move, the drag allowed within 0.2 of the rating: neither nearest neighbour alone can pass
+/// what a stalled ram lacks, so the pair moves only if each stalled ram keeps pushing while it
+/// is dragged and the supports beyond the draggers drag the draggers in turn (docs/control.md,
+/// "Dragging a stalled pair"). Waiting for the pair instead leaves both a web behind.
+#[test]
+fn a_stalled_pair_is_dragged_by_two_supports_a_side_within_the_share() {
+    let stalled = |mode| {
+        let mut c = presets::longwall();
+        c.cooperation.mode = mode;
+        if let Some(conveyor) = c.conveyor.as_mut() {
+            conveyor.drag_share_of_rating = Some(0.2);
+        }
+        c.overrides.push(scenario::config::Override {
+            supports: [6, 7],
+            extra_resistance_n: Some(588_876.0),
+            ..scenario::config::Override::default()
+        });
+        c.controller.stall_watch = Some(control::StallParams::default());
+        c.face.supports = 14;
+        c.timing.duration_s = 800.0;
+        let mut engine = Engine::new(c.validate().expect("valid"), None).expect("engine");
+        while !engine.is_done() {
+            engine.step().expect("step");
+        }
+        (
+            engine.metrics().face(&engine.final_positions_m()),
+            engine.final_positions_m(),
+        )
+    };
+    let (none, _) = stalled(CooperationMode::None);
+    let (dragged, at) = stalled(CooperationMode::Governor);
+    // Each stalled pan started at -0.4 m; held for, it would end there, a web behind.
+    assert!(
+        at[6] > 0.25 && at[7] > 0.25,
+        "the pair was dragged most of its web: {at:?}"
+    );
+    assert!(
+        dragged.straightness_final_mm < 1.05 * none.straightness_final_mm,
+        "dragged {dragged:?}\nnone {none:?}"
+    );
+    assert!(
+        dragged.connector_force_p99_n <= 0.2 * 2e6
+            && dragged.max_connector_force_n < none.max_connector_force_n,
+        "dragged {dragged:?}\nnone {none:?}"
+    );
+}

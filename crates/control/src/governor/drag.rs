@@ -29,8 +29,10 @@ impl Dragger {
     /// neighbour"), from which it dragged until now: with a drag limit, one that declares
     /// itself stalled, from then on until it is no longer behind this support on the plan
     /// (dragged level, or freed and caught up), fails, goes unheard or is left behind. A
-    /// stalled neighbour that drags one of its own is not taken on: the drag failed there, and
-    /// a chain of drags would load the pans with the pushes of many rams.
+    /// stalled neighbour that drags one of its own is taken on as well: a dragger that stalls
+    /// at full opening passes on all its ram has, and a stalled pair needs two draggers a side
+    /// (docs/control.md, "Dragging a stalled pair"); the load limit bounds what the chain of
+    /// drags puts on each node.
     pub fn update(
         &self,
         mut dragging: [bool; 2],
@@ -45,12 +47,67 @@ impl Dragger {
             let behind = n.plan_time_s.map_or(0.0, |tau| self.ram_plan_time_s - tau);
             if n.failed || n.to_go_around(true) || self.unheard_ticks[i] >= self.stale_ticks {
                 dragging[i] = false;
-            } else if n.stalled && !n.dragging {
+            } else if n.stalled {
                 dragging[i] = true;
             } else if behind <= self.sync_slow_s {
                 dragging[i] = false;
             }
         }
         dragging
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A stalled neighbour is taken on also when it drags one of its own (a dragger that
+    /// stalled at full opening is dragged in turn: the chain of drags a stalled pair needs),
+    /// and let go once it is level on the plan, left behind, or unheard.
+    #[test]
+    fn a_stalled_dragger_is_dragged_in_turn() {
+        let dragger = Dragger {
+            drags: true,
+            ram_plan_time_s: 10.0,
+            sync_slow_s: 0.2,
+            stale_ticks: 20,
+            unheard_ticks: [0, 0],
+        };
+        let view = |stalled, dragging, left_behind, plan_time_s| NeighbourView {
+            stalled,
+            dragging,
+            left_behind,
+            plan_time_s: Some(plan_time_s),
+            ..NeighbourView::default()
+        };
+        let both = [true, true];
+        let stalled_dragger = [Some(view(true, true, false, 5.0)), None];
+        assert_eq!(
+            dragger.update([false; 2], &stalled_dragger, both),
+            [true, false]
+        );
+        // Freed but still behind: the drag goes on; level on the plan: it ends.
+        let freed = [Some(view(false, true, false, 5.0)), None];
+        assert_eq!(dragger.update([true, false], &freed, both), [true, false]);
+        let level = [Some(view(false, true, false, 9.9)), None];
+        assert_eq!(dragger.update([true, false], &level, both), [false; 2]);
+        let left = [Some(view(true, true, true, 5.0)), None];
+        assert_eq!(dragger.update([true, false], &left, both), [false; 2]);
+        let unheard = Dragger {
+            unheard_ticks: [20, 0],
+            ..dragger
+        };
+        assert_eq!(
+            unheard.update([true, false], &stalled_dragger, both),
+            [false; 2]
+        );
+        let no_limit = Dragger {
+            drags: false,
+            ..dragger
+        };
+        assert_eq!(
+            no_limit.update([false; 2], &stalled_dragger, both),
+            [false; 2]
+        );
     }
 }

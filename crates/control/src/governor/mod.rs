@@ -27,13 +27,16 @@
 //! no plan-time limit holds: the face bends around it instead of waiting. Beside a dragger whose
 //! node is bent back towards it, a support is not held by the dragger's plan time either, and
 //! comes up at the drag speed; a push beside a drag ends at the plan's end position, not at its
-//! end time (`settle`). A support out of
+//! end time (`settle`). A stalled support pushes through while it is dragged: no neighbour
+//! holds it, so its ram pushes at full opening and the chain passes on only what it lacks;
+//! a dragger that stalls is dragged in turn. A support out of
 //! service for good (its controller failed) is gone around so on every governed face. A face
 //! without either steps exactly as before.
 
 mod drag;
 mod neighbours;
 mod params;
+mod settle;
 
 pub use params::{
     GovernorParams, GovernorReport, LEAD_BAND_RESOLUTIONS, NeighbourView, PanGeometry, PanLoad,
@@ -84,6 +87,13 @@ pub struct Governor {
     /// ram stands at the plan's end ([`Self::settle`]).
     #[serde(default)]
     beside_a_stall: bool,
+    /// Its own ram stalled (the support's stall watch, as of the last tick).
+    #[serde(default)]
+    own_stall: bool,
+    /// It stalled on a face that drags, and a neighbour still drags it: it pushes at full
+    /// opening whatever its neighbours say ([`Self::step`]).
+    #[serde(default)]
+    pushing_through: bool,
 }
 
 /// The plan speed below which a lead is turned into plan time at this speed instead (at a
@@ -92,15 +102,6 @@ const RAM_SPEED_FLOOR_MPS: f64 = 2e-3;
 
 /// Below this progress rate, with nothing asking for more, a held support rests (idle).
 const RESTING_PROGRESS: f64 = 1e-3;
-
-/// A support whose push was shaped by a stall beside it keeps its loop closed past the plan's
-/// end until its ram is this close to the plan's end, m: the tracking error of a healthy
-/// support at rest (docs/control.md, "Dragging a stalled neighbour")...
-const SETTLED_WITHIN_M: f64 = 1e-4;
-
-/// ...or for at most this long past the plan's end, s: a ram that cannot close the gap (its
-/// neighbour left behind at the stop) rests as any other would.
-const SETTLE_AT_MOST_S: f64 = 10.0;
 
 impl Governor {
     /// A governor of `plan`; with `geometry` it cooperates, without it it only catches up after
@@ -131,7 +132,15 @@ impl Governor {
             dragging: [false; 2],
             yielded: false,
             beside_a_stall: false,
+            own_stall: false,
+            pushing_through: false,
         }
+    }
+
+    /// What the support's stall watch said of its own ram last tick. On a face that drags, a
+    /// stalled support pushes through: no neighbour holds it while it is dragged.
+    pub fn note_own_stall(&mut self, stalled: bool) {
+        self.own_stall = stalled;
     }
 
     pub fn plan(&self) -> &Trajectory {
@@ -283,8 +292,18 @@ impl Governor {
             .plan
             .final_position_m()
             .is_some_and(|end| (end - own_position_m).abs() < p.finish_m);
+        // A stalled support on a face that drags pushes through while a neighbour drags it
+        // (also once freed, until the drag ends): its own push is what the chain does not have
+        // to pass on, and a stalled ram held by its neighbours rests, its valve centred, so
+        // that its draggers would have to pass all of its resistance.
+        let behind_its_plan = t_s - ram_time > p.sync_slow_s;
+        self.pushing_through =
+            face_drags && (self.own_stall || (self.pushing_through && behind_its_plan));
         let mut yielding = false;
-        if let Some(g) = self.geometry.filter(|_| !finishing) {
+        if let Some(g) = self
+            .geometry
+            .filter(|_| !finishing && !self.pushing_through)
+        {
             let (neighbours, yields) = self.neighbour_factor(
                 g,
                 own_bend,
@@ -378,30 +397,6 @@ impl Governor {
         shaped
     }
 
-    /// Past the plan's end, after a push shaped by a stall: true while the ram is still short
-    /// of the plan's end (it was held behind its reference by the drag or the bend when the
-    /// plan time ran out, and would rest there, leaving the stalled pan short too); false, and
-    /// done, once it is there or after [`SETTLE_AT_MOST_S`]. A push without a stall beside it
-    /// never settles here, so every healthy face is as before.
-    fn settle(&mut self, t_s: f64, own_position_m: f64) -> bool {
-        if !self.beside_a_stall {
-            return false;
-        }
-        let (Some(end_s), Some(end_m)) = (self.plan.end_s(), self.plan.final_position_m()) else {
-            return false;
-        };
-        if self.plan_time_s <= end_s {
-            return false;
-        }
-        let short = (end_m - own_position_m).abs() > SETTLED_WITHIN_M;
-        if short && t_s - self.delay_s - end_s < SETTLE_AT_MOST_S && !self.stopped {
-            true
-        } else {
-            self.beside_a_stall = false;
-            false
-        }
-    }
-
     /// r, ṙ, r̈, r⃛ at the current plan time and progress.
     fn shape(&self) -> Shaped {
         let a = self.params.bandwidth_per_s;
@@ -433,6 +428,7 @@ impl Governor {
 #[cfg(test)]
 mod tests {
     use super::drag::{AROUND_HOLD_AT, AROUND_SLOW_AT};
+    use super::settle::SETTLED_WITHIN_M;
     use super::*;
 
     fn push() -> Trajectory {
@@ -792,6 +788,51 @@ mod tests {
         assert!(
             at_limit.holding && stopped_at < 3.0,
             "{at_limit:?} at {stopped_at}"
+        );
+    }
+
+    /// A stalled support on a face that drags pushes through: a neighbour stuck behind on its
+    /// plan, which holds a healthy support (it then rests, its valve centred), does not hold
+    /// it, so its reference runs ahead of its stuck ram by the lead band and its command stays
+    /// at full opening while it is dragged; once freed it goes on pushing while it is behind its
+    /// plan. Without a drag limit a stalled support is held as any other.
+    #[test]
+    fn a_stalled_support_pushes_through_while_it_is_dragged() {
+        let limited = PanGeometry {
+            drag_limit_n: Some(2e5),
+            ..GEOMETRY
+        };
+        let ram_m = -0.4;
+        let run = |geometry: PanGeometry, stalled_for: u32, ticks: u32| {
+            let mut g = Governor::new(GovernorParams::default(), Some(geometry), push(), 1e-3);
+            let mut s = None;
+            for k in 0..ticks {
+                g.note_own_stall(k < stalled_for);
+                let stuck = on_plan_at(ram_m, 1.0);
+                s = Some(g.step(
+                    f64::from(k) * 1e-3,
+                    ram_m,
+                    [stuck, quiet(ram_m)],
+                    [true, true],
+                ));
+            }
+            s.expect("stepped")
+        };
+        let p = GovernorParams::default();
+        let lead = |s: &Shaped| s.reference.position_m - ram_m;
+        let held = run(limited, 0, 12_000);
+        assert!(!held.active && lead(&held) < p.lead_slow_m, "{held:?}");
+        let pushes = run(limited, 12_000, 12_000);
+        assert!(
+            pushes.active && lead(&pushes) > p.lead_slow_m && lead(&pushes) < 2.0 * p.lead_hold_m,
+            "{pushes:?}"
+        );
+        let freed = run(limited, 6_000, 12_000);
+        assert!(freed.active && lead(&freed) > p.lead_slow_m, "{freed:?}");
+        let no_drag = run(GEOMETRY, 12_000, 12_000);
+        assert!(
+            !no_drag.active && lead(&no_drag) < p.lead_slow_m,
+            "{no_drag:?}"
         );
     }
 

@@ -81,8 +81,16 @@ impl Governor {
                 // bend. Either way only this support's own bend counts, at the drag's speed
                 // (held as in a bowl when relieving, below, so that the lags do not carry its
                 // own joint onto the stop).
+                // Dragging a dragger (one that stalled at full opening), this support's own joint
+                // may lock too: only a joint locked on both sides of the inner dragger passes
+                // this support's push on to the stall (docs/control.md, "Dragging a stalled
+                // pair"); the load limit still holds it.
                 f = f.min(at_drag_speed);
-                own_deepened
+                if self.dragging[i] && n.dragging {
+                    0.0
+                } else {
+                    own_deepened
+                }
             } else {
                 f = f.min(ramp_down(behind, p.sync_slow_s, p.sync_hold_s));
                 n.bend_rad.unwrap_or(0.0).max(own_deepened)

@@ -176,8 +176,8 @@ pub struct NeighbourView {
     pub failed: bool,
     /// It has declared its ram stalled: its neighbours may drag it, within the drag limit.
     pub stalled: bool,
-    /// It drags a stalled neighbour of its own: if it stalls as well, the drag has failed
-    /// there, and it is not dragged in turn.
+    /// It drags a stalled neighbour of its own: if it stalls as well, it is dragged in turn,
+    /// and the support that drags it lets its own joint lock.
     pub dragging: bool,
     /// It is left behind: a stall not freed in time.
     pub left_behind: bool,
