@@ -326,6 +326,23 @@ fn a_ram_that_cannot_move_is_declared_stalled_once_and_can_stop_the_face() {
     assert!(stop.is_done());
 }
 
+/// The `longwall` preset under `mode`, the drag allowed within 0.2 of the connectors' rating,
+/// the supports `stalled` (first, last) under `extra_n` more resistance, the stall watch on.
+fn stalled_longwall(mode: CooperationMode, stalled: [usize; 2], extra_n: f64) -> Config {
+    let mut c = presets::longwall();
+    c.cooperation.mode = mode;
+    if let Some(conveyor) = c.conveyor.as_mut() {
+        conveyor.drag_share_of_rating = Some(0.2);
+    }
+    c.overrides.push(scenario::config::Override {
+        supports: stalled,
+        extra_resistance_n: Some(extra_n),
+        ..scenario::config::Override::default()
+    });
+    c.controller.stall_watch = Some(control::StallParams::default());
+    c
+}
+
 /// Nine supports, the middle one stalled for good (+300 kN: 425 kN of break-away against its
 /// 340 kN push), the drag allowed within 0.2 of the connectors' rating: the governor's
 /// neighbours drag it and each finishes its own push at the plan's end, not at its end time,
@@ -333,20 +350,7 @@ fn a_ram_that_cannot_move_is_declared_stalled_once_and_can_stop_the_face() {
 /// share (docs/control.md, "Dragging a stalled neighbour").
 #[test]
 fn a_stall_dragged_within_the_share_ends_no_worse_than_without_cooperation() {
-    let stalled = |mode| {
-        let mut c = presets::longwall();
-        c.cooperation.mode = mode;
-        if let Some(conveyor) = c.conveyor.as_mut() {
-            conveyor.drag_share_of_rating = Some(0.2);
-        }
-        c.overrides.push(scenario::config::Override {
-            supports: [4, 4],
-            extra_resistance_n: Some(3e5),
-            ..scenario::config::Override::default()
-        });
-        c.controller.stall_watch = Some(control::StallParams::default());
-        run(c, 9).face
-    };
+    let stalled = |mode| run(stalled_longwall(mode, [4, 4], 3e5), 9).face;
     let none = stalled(CooperationMode::None);
     let dragged = stalled(CooperationMode::Governor);
     assert!(
@@ -368,17 +372,7 @@ fn a_stall_dragged_within_the_share_ends_no_worse_than_without_cooperation() {
 #[test]
 fn a_stalled_pair_is_dragged_by_two_supports_a_side_within_the_share() {
     let stalled = |mode| {
-        let mut c = presets::longwall();
-        c.cooperation.mode = mode;
-        if let Some(conveyor) = c.conveyor.as_mut() {
-            conveyor.drag_share_of_rating = Some(0.2);
-        }
-        c.overrides.push(scenario::config::Override {
-            supports: [6, 7],
-            extra_resistance_n: Some(588_876.0),
-            ..scenario::config::Override::default()
-        });
-        c.controller.stall_watch = Some(control::StallParams::default());
+        let mut c = stalled_longwall(mode, [6, 7], 588_876.0);
         c.face.supports = 14;
         c.timing.duration_s = 800.0;
         let mut engine = Engine::new(c.validate().expect("valid"), None).expect("engine");
