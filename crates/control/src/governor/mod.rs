@@ -27,9 +27,9 @@
 //! no plan-time limit holds: the face bends around it instead of waiting. Beside a dragger whose
 //! node is bent back towards it, a support is not held by the dragger's plan time either, and
 //! comes up at the drag speed; a push beside a drag ends at the plan's end position, not at its
-//! end time (`settle`). A stalled support pushes through while it is dragged: no neighbour
-//! holds it, so its ram pushes at full opening and the chain passes on only what it lacks;
-//! a dragger that stalls is dragged in turn. A support out of
+//! end time (`settle`). A stalled support pushes through until it is back on its plan: no
+//! neighbour holds it, so its ram pushes at full opening and the chain passes on only what it
+//! lacks; a dragger that stalls is dragged in turn. A support out of
 //! service for good (its controller failed) is gone around so on every governed face. A face
 //! without either steps exactly as before.
 
@@ -90,8 +90,8 @@ pub struct Governor {
     /// Its own ram stalled (the support's stall watch, as of the last tick).
     #[serde(default)]
     own_stall: bool,
-    /// It stalled on a face that drags, and a neighbour still drags it: it pushes at full
-    /// opening whatever its neighbours say ([`Self::step`]).
+    /// It stalled on a face that drags, and its ram is not yet back within `sync_slow_s` of its
+    /// plan: it pushes at full opening whatever its neighbours say ([`Self::step`]).
     #[serde(default)]
     pushing_through: bool,
 }
@@ -138,7 +138,7 @@ impl Governor {
     }
 
     /// What the support's stall watch said of its own ram last tick. On a face that drags, a
-    /// stalled support pushes through: no neighbour holds it while it is dragged.
+    /// stalled support pushes through: no neighbour holds it until it is back on its plan.
     pub fn note_own_stall(&mut self, stalled: bool) {
         self.own_stall = stalled;
     }
@@ -292,10 +292,11 @@ impl Governor {
             .plan
             .final_position_m()
             .is_some_and(|end| (end - own_position_m).abs() < p.finish_m);
-        // A stalled support on a face that drags pushes through while a neighbour drags it
-        // (also once freed, until the drag ends): its own push is what the chain does not have
-        // to pass on, and a stalled ram held by its neighbours rests, its valve centred, so
-        // that its draggers would have to pass all of its resistance.
+        // A stalled support on a face that drags pushes through from its stall until its ram is
+        // back within `sync_slow_s` of its plan (also across the moments the drag frees it):
+        // its own push is what the chain does not have to pass on, and a stalled ram held by
+        // its neighbours rests, its valve centred, so that its draggers would have to pass all
+        // of its resistance.
         let behind_its_plan = t_s - ram_time > p.sync_slow_s;
         self.pushing_through =
             face_drags && (self.own_stall || (self.pushing_through && behind_its_plan));
