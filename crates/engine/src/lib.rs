@@ -219,9 +219,7 @@ impl Engine {
             shears.note_force(self.recorder.peak_coupling_force_n());
         }
         for (j, report) in self.out.reports.iter().enumerate() {
-            if report.neighbour_stale || report.newly_degraded.is_some() || report.recovered {
-                note_into(&mut self.faults, tick, j, *report);
-            }
+            note_into(&mut self.faults, tick, j, report);
             if report.stall.is_none() && !report.left_behind {
                 // Most supports of a long face, most ticks: nothing more to note.
                 continue;
@@ -341,7 +339,7 @@ impl Engine {
     }
 }
 
-fn note_into(faults: &mut scenario::summary::Faults, tick: u64, support: usize, r: StepReport) {
+fn note_into(faults: &mut scenario::summary::Faults, tick: u64, support: usize, r: &StepReport) {
     if r.neighbour_stale {
         faults.stale_neighbour_ticks += 1;
         if let Some(n) = faults.stale_neighbour_ticks_per_support.get_mut(support) {

@@ -91,6 +91,14 @@ pub struct Steady {
     pub rate: f64,
 }
 
+impl Steady {
+    /// What `steady` says at `t_s`: the pair for t ≥ 0, None before, where ω·t is a zero of
+    /// the other sign and the wave is taken as it is.
+    pub fn at(steady: Option<Self>, t_s: f64) -> Option<Self> {
+        steady.filter(|_| t_s >= 0.0)
+    }
+}
+
 /// A [`Waveform`] sampled on a uniform time grid by rotation.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Phasor {

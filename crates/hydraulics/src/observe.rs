@@ -8,6 +8,7 @@
 //! acceleration is known, and Ḟ_r from the LuGre model's rate (the bristle's ż and z̈).
 
 use crate::cylinder::{CylinderLoad, CylinderRates};
+use crate::disturbance::Steady;
 use crate::face::Face;
 use crate::stage::{self, AuxRates};
 use crate::state::{CylinderObservation, FaceState};
@@ -169,9 +170,9 @@ impl Face {
     ) -> f64 {
         let p = &self.model.params[i];
         let s = &state.cylinders[i];
-        let force_rate_n_s = match self.steady[i][0] {
-            Some(steady) if t_s >= 0.0 => steady.rate,
-            _ => self.disturbances[i].force_n.rate(t_s),
+        let force_rate_n_s = match Steady::at(self.steady[i][0], t_s) {
+            Some(steady) => steady.rate,
+            None => self.disturbances[i].force_n.rate(t_s),
         };
         let mut force_rate = force_rate_n_s - coupling_rate;
         if let Some(res) = self.model.parts.resistance.get(i) {
@@ -297,9 +298,9 @@ impl Face {
     /// without its sine.
     fn channel_values(&self, i: usize, t_s: f64) -> [f64; 3] {
         let waves = self.disturbances[i].channels();
-        std::array::from_fn(|c| match self.steady[i][c] {
-            Some(steady) if t_s >= 0.0 => steady.value,
-            _ => waves[c].value(t_s),
+        std::array::from_fn(|c| match Steady::at(self.steady[i][c], t_s) {
+            Some(steady) => steady.value,
+            None => waves[c].value(t_s),
         })
     }
 }

@@ -291,7 +291,7 @@ pub(crate) fn restart_phasors(
     for &i in awake {
         let waves = disturbances[i].channels();
         for ((wave, p), steady) in waves.iter().zip(&mut phasors[i]).zip(&steady[i]) {
-            if steady.is_none() || t_s < 0.0 {
+            if Steady::at(*steady, t_s).is_none() {
                 wave.restart(p, t_s);
             }
         }
